@@ -1,0 +1,68 @@
+"""The :class:`BoundaryCondition` abstraction.
+
+Contract
+--------
+A boundary condition is bound to the particle set once (:meth:`prepare`,
+abstract) and then takes part in every step through hooks, called by the
+:class:`~pysph_lite.simulation.Simulation` in this order:
+
+1. :meth:`wrap` -- after every position update: keep particles inside the
+   domain (periodic re-entry).
+2. :meth:`update` -- at the start of each force evaluation, after the
+   neighbour update: precompute what depends on positions only.
+3. :meth:`set_velocity` -- give the virtual particles it owns their
+   velocity (also called before the XSPH drift velocity is formed).
+4. (density update, then the equation of state for every particle)
+5. :meth:`set_pressure` -- give its virtual particles pressure and density.
+6. :meth:`set_velocity_gradient` -- with a strain-rate viscosity, replace
+   the velocity gradient (N, d, d) of its virtual particles before the
+   strain rate (eq. 13) is formed from it.
+
+:meth:`box` declares periodic axes to the neighbour search, and
+:meth:`drift_velocity` the prescribed motion of owned particles. Every hook
+but :meth:`prepare` has a do-nothing default, so a subclass implements only
+what it changes.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import attrs
+import numpy as np
+
+from ..context import Evaluation
+from ..neighbours import Box
+from ..particles import Particles
+
+
+@attrs.define(eq=False)
+class BoundaryCondition(ABC):
+    """A boundary of the fluid domain."""
+
+    @abstractmethod
+    def prepare(self, particles: Particles) -> None:
+        """Bind to ``particles``: check indices and geometry, precompute; called once."""
+
+    def box(self, dim: int) -> Box | None:
+        """Periodic axes this boundary imposes (None: none)."""
+        return None
+
+    def wrap(self, particles: Particles) -> None:
+        """Map particles back into the domain after a position update."""
+
+    def update(self, ctx: Evaluation) -> None:
+        """Position-dependent precomputation at the start of a force evaluation."""
+
+    def set_velocity(self, ctx: Evaluation) -> None:
+        """Set the velocities of owned virtual particles in ``ctx.particles.v``."""
+
+    def set_pressure(self, ctx: Evaluation) -> None:
+        """Set pressure and density of owned virtual particles (after the EOS)."""
+
+    def set_velocity_gradient(self, ctx: Evaluation, G: np.ndarray) -> None:
+        """Replace rows of ``G[a, k, l] = ∂v_l/∂x_k`` (N, d, d) for owned particles."""
+
+    def drift_velocity(self, particles: Particles) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(indices, velocities)`` with which owned virtual particles move, or None."""
+        return None

@@ -1,0 +1,54 @@
+"""Exceptions raised by pysph_lite.
+
+Every error a user can trigger by configuration derives from
+:class:`ConfigurationError` (itself a :class:`ValueError`), so a caller can
+catch bad input in one place. A run that goes wrong numerically raises
+:class:`SimulationDiverged`, which carries the step, the time and the
+offending particles.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+
+class ConfigurationError(ValueError):
+    """A parameter, component or particle set is not acceptable."""
+
+
+class UnknownComponentError(ConfigurationError, LookupError):
+    """A registry look-up named a component that is not registered."""
+
+
+class PluginWarning(UserWarning):
+    """A plugin could not be loaded, or two plugins claim the same name."""
+
+
+class SimulationDiverged(RuntimeError):
+    """The run produced a non-finite or out-of-band value and was stopped.
+
+    Attributes
+    ----------
+    step, time:
+        Step number and simulated time (s) at which the check failed.
+    quantity:
+        Name of the offending field (``"x"``, ``"v"``, ``"rho"``, ``"p"``).
+    indices:
+        Indices of the offending particles (at most the first 20 are
+        listed in the message, all are kept here).
+    """
+
+    def __init__(self, step: int, time: float, quantity: str, indices: Sequence[int],
+                 reason: str = "is not finite") -> None:
+        self.step = int(step)
+        self.time = float(time)
+        self.quantity = quantity
+        self.indices = np.asarray(indices, dtype=np.int64)
+        shown = ", ".join(str(i) for i in self.indices[:20])
+        more = "" if self.indices.size <= 20 else f" (+{self.indices.size - 20} more)"
+        super().__init__(
+            f"step {self.step}, t = {self.time:.6g} s: {quantity} {reason} for "
+            f"{self.indices.size} particle(s): {shown}{more}"
+        )

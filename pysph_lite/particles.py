@@ -1,0 +1,133 @@
+"""The particle set: positions, velocities, masses, densities and pressures."""
+
+from __future__ import annotations
+
+import attrs
+import numpy as np
+
+from .errors import ConfigurationError
+
+
+def _as_float_array(value: object) -> np.ndarray:
+    return np.array(value, dtype=float)
+
+
+@attrs.define(eq=False)
+class Particles:
+    """All particles of a run, fluid and virtual (boundary) alike.
+
+    Arrays are indexed by particle; ``d`` is the number of dimensions.
+
+    Attributes
+    ----------
+    x:
+        Positions, shape (N, d), m.
+    v:
+        Velocities, shape (N, d), m/s. For virtual particles this holds the
+        velocity their boundary condition assigns (e.g. an extrapolated
+        ghost velocity), refreshed at every force evaluation.
+    m:
+        Masses, shape (N,), kg.
+    rho:
+        Densities, shape (N,), kg/m³.
+    fluid:
+        Shape (N,), True for fluid particles (integrated in time), False for
+        virtual particles owned by a boundary condition.
+    p:
+        Pressures, shape (N,), Pa; set at every evaluation by the EOS.
+    """
+
+    x: np.ndarray = attrs.field(converter=_as_float_array)
+    v: np.ndarray = attrs.field(converter=_as_float_array)
+    m: np.ndarray = attrs.field(converter=_as_float_array)
+    rho: np.ndarray = attrs.field(converter=_as_float_array)
+    fluid: np.ndarray = attrs.field(converter=lambda a: np.array(a, dtype=bool))
+    p: np.ndarray = attrs.field(default=None)
+
+    def __attrs_post_init__(self) -> None:
+        if self.x.ndim != 2 or self.x.shape[0] == 0 or self.x.shape[1] not in (1, 2, 3):
+            raise ConfigurationError(
+                f"Particles.x must have shape (N, d) with N >= 1 and d in 1..3, got {self.x.shape}"
+            )
+        n, d = self.x.shape
+        for name, arr, shape in (("v", self.v, (n, d)), ("m", self.m, (n,)),
+                                 ("rho", self.rho, (n,)), ("fluid", self.fluid, (n,))):
+            if arr.shape != shape:
+                raise ConfigurationError(
+                    f"Particles.{name} must have shape {shape} to match x, got {arr.shape}"
+                )
+        if self.p is None:
+            self.p = np.zeros(n)
+        else:
+            self.p = _as_float_array(self.p)
+            if self.p.shape != (n,):
+                raise ConfigurationError(f"Particles.p must have shape {(n,)}, got {self.p.shape}")
+        for name in ("x", "v"):
+            arr = getattr(self, name)
+            bad = np.flatnonzero(~np.all(np.isfinite(arr), axis=1))
+            if bad.size:
+                raise ConfigurationError(
+                    f"Particles.{name} is not finite for particle(s) {bad[:10].tolist()}"
+                )
+        for name in ("m", "rho"):
+            arr = getattr(self, name)
+            bad = np.flatnonzero(~(np.isfinite(arr) & (arr > 0)))
+            if bad.size:
+                raise ConfigurationError(
+                    f"Particles.{name} must be finite and > 0; particle(s) {bad[:10].tolist()} "
+                    f"have {arr[bad[:10]].tolist()}"
+                )
+        if not self.fluid.any():
+            raise ConfigurationError(
+                "Particles: there are no fluid particles (the fluid mask is all False)")
+
+    @property
+    def n(self) -> int:
+        """Number of particles."""
+        return int(self.x.shape[0])
+
+    @property
+    def dim(self) -> int:
+        """Number of space dimensions."""
+        return int(self.x.shape[1])
+
+    @property
+    def n_fluid(self) -> int:
+        """Number of fluid particles."""
+        return int(np.count_nonzero(self.fluid))
+
+    @property
+    def volume(self) -> np.ndarray:
+        """Particle volumes m/ρ, m³ (m² in 2-D)."""
+        return self.m / self.rho
+
+    def copy(self) -> Particles:
+        """A deep copy."""
+        return Particles(self.x.copy(), self.v.copy(), self.m.copy(), self.rho.copy(),
+                         self.fluid.copy(), self.p.copy())
+
+    @classmethod
+    def concatenate(cls, *parts: Particles) -> Particles:
+        """Join particle sets in order (indices of later parts are shifted)."""
+        return cls(
+            np.concatenate([p.x for p in parts]), np.concatenate([p.v for p in parts]),
+            np.concatenate([p.m for p in parts]), np.concatenate([p.rho for p in parts]),
+            np.concatenate([p.fluid for p in parts]), np.concatenate([p.p for p in parts]),
+        )
+
+
+def lattice(spacing: float, counts: tuple[int, ...], origin: tuple[float, ...] | None = None
+            ) -> np.ndarray:
+    """Points of a regular Cartesian lattice, shape (prod(counts), len(counts)).
+
+    Point ``k`` along axis ``a`` sits at ``origin[a] + (k + 1/2) * spacing``,
+    so the lattice tiles the box ``origin + [0, counts * spacing)`` with one
+    particle per cell.
+    """
+    if not spacing > 0:
+        raise ConfigurationError(f"lattice spacing must be > 0, got {spacing!r}")
+    if origin is None:
+        origin = (0.0,) * len(counts)
+    axes = [o + (np.arange(n) + 0.5) * spacing for o, n in zip(origin, counts, strict=True)]
+    grids = np.meshgrid(*axes, indexing="ij")
+    return np.stack([g.ravel() for g in grids], axis=1)

@@ -1,0 +1,233 @@
+"""The component registry, fed by Python entry points.
+
+Every pluggable component -- kernels, equations of state, density schemes,
+viscosity models, boundary conditions, integrators and cases -- is found
+through an entry-point group ``pysph_lite.<group>``. The built-ins register
+through pysph_lite's own ``pyproject.toml``, exactly as a third-party plugin
+does through its own, so there is one path for both.
+
+Rules
+-----
+* Look-up is by name (``get("kernels", "cubic_spline")``) or by class
+  (a class is returned as it is, after checking it derives from the group's
+  base class).
+* An unknown name raises :class:`~pysph_lite.errors.UnknownComponentError`
+  listing the names available.
+* A plugin whose entry point fails to import, or does not load a subclass of
+  the group's base class, gives a :class:`~pysph_lite.errors.PluginWarning`
+  naming the plugin and the error; the rest of the registry stays usable.
+* Two entry points under one name give a warning; the choice is
+  deterministic: pysph_lite's own distribution wins, otherwise the
+  distribution whose name sorts first. The loser stays reachable as
+  ``"<distribution>:<name>"``.
+
+The registry's cache is the only global state of the package;
+:func:`refresh` clears it (after installing a plugin at run time, or in tests).
+"""
+
+from __future__ import annotations
+
+import importlib.metadata as md
+import warnings
+from collections.abc import Callable, Iterable
+from typing import Any
+
+import attrs
+
+from .errors import PluginWarning, UnknownComponentError
+
+#: Distribution name of this package (its entry points win name clashes).
+OWN_DISTRIBUTION = "pysph-lite"
+
+#: Entry-point group prefix.
+PREFIX = "pysph_lite."
+
+
+def _base_classes() -> dict[str, type]:
+    # Imported lazily: the component packages import this module.
+    from .boundaries.base import BoundaryCondition
+    from .cases.base import Case
+    from .density.base import DensityScheme
+    from .eos.base import EquationOfState
+    from .integrators.base import Integrator
+    from .kernels.base import Kernel
+    from .viscosity.base import ViscosityModel
+
+    return {
+        "kernels": Kernel,
+        "eos": EquationOfState,
+        "density": DensityScheme,
+        "viscosity": ViscosityModel,
+        "boundaries": BoundaryCondition,
+        "integrators": Integrator,
+        "cases": Case,
+    }
+
+
+#: The groups, in the order ``pysph-lite plugins`` prints them.
+GROUPS: tuple[str, ...] = (
+    "kernels", "eos", "density", "viscosity", "boundaries", "integrators", "cases",
+)
+
+
+@attrs.frozen
+class Entry:
+    """One registered component: its name, class and the distribution it came from."""
+
+    group: str
+    name: str
+    cls: type
+    distribution: str
+    value: str
+
+    @property
+    def qualified_name(self) -> str:
+        """``"<distribution>:<name>"``, unique even when names clash."""
+        return f"{self.distribution}:{self.name}"
+
+
+def _distribution_name(ep: md.EntryPoint) -> str:
+    dist = getattr(ep, "dist", None)
+    name = getattr(dist, "name", None) if dist is not None else None
+    if not name and dist is not None:
+        name = dist.metadata["Name"]
+    return (name or "<unknown>").replace("_", "-").lower()
+
+
+def _default_entry_points(group: str) -> Iterable[md.EntryPoint]:
+    return md.entry_points(group=group)
+
+
+# The hook tests use to feed fake entry points; production code never sets it.
+_entry_point_source: Callable[[str], Iterable[Any]] = _default_entry_points
+_cache: dict[str, dict[str, Entry]] = {}
+_shadowed: dict[str, dict[str, Entry]] = {}
+
+
+def refresh() -> None:
+    """Forget every loaded group; the next look-up reads the entry points again."""
+    _cache.clear()
+    _shadowed.clear()
+
+
+def set_entry_point_source(source: Callable[[str], Iterable[Any]] | None) -> None:
+    """Replace where entry points come from (``None`` restores importlib.metadata).
+
+    Meant for tests of the registry itself; clears the cache.
+    """
+    global _entry_point_source
+    _entry_point_source = source or _default_entry_points
+    refresh()
+
+
+def _check_group(group: str) -> None:
+    if group not in GROUPS:
+        raise UnknownComponentError(
+            f"unknown component group {group!r}; the groups are: {', '.join(GROUPS)}"
+        )
+
+
+def _rank(entry: Entry) -> tuple[int, str, str]:
+    return (0 if entry.distribution == OWN_DISTRIBUTION else 1, entry.distribution, entry.value)
+
+
+def _load(group: str) -> dict[str, Entry]:
+    _check_group(group)
+    if group in _cache:
+        return _cache[group]
+    base = _base_classes()[group]
+    found: dict[str, list[Entry]] = {}
+    for ep in _entry_point_source(PREFIX + group):
+        dist = _distribution_name(ep)
+        try:
+            obj = ep.load()
+        except Exception as exc:  # any import failure must not take the registry down
+            warnings.warn(
+                f"plugin {dist!r}: entry point {ep.name!r} in group {PREFIX + group!r} "
+                f"({ep.value}) failed to load: {type(exc).__name__}: {exc}",
+                PluginWarning,
+                stacklevel=3,
+            )
+            continue
+        if not (isinstance(obj, type) and issubclass(obj, base)):
+            warnings.warn(
+                f"plugin {dist!r}: entry point {ep.name!r} in group {PREFIX + group!r} "
+                f"loads {obj!r}, which is not a subclass of {base.__name__}; ignored",
+                PluginWarning,
+                stacklevel=3,
+            )
+            continue
+        found.setdefault(ep.name, []).append(Entry(group, ep.name, obj, dist, ep.value))
+    table: dict[str, Entry] = {}
+    shadowed: dict[str, Entry] = {}
+    for name in sorted(found):
+        candidates = sorted(found[name], key=_rank)
+        winner = candidates[0]
+        table[name] = winner
+        if len({c.value for c in candidates}) > 1:
+            losers = ", ".join(f"{c.distribution} ({c.value})" for c in candidates[1:])
+            warnings.warn(
+                f"two or more plugins register {group} name {name!r}: using "
+                f"{winner.distribution} ({winner.value}); also offered by {losers}. "
+                f"Ask for a specific one as '<distribution>:{name}'.",
+                PluginWarning,
+                stacklevel=3,
+            )
+        for c in candidates:
+            shadowed[c.qualified_name] = c
+    _cache[group] = table
+    _shadowed[group] = shadowed
+    return table
+
+
+def entries(group: str) -> list[Entry]:
+    """All components registered in ``group``, sorted by name."""
+    return [e for _, e in sorted(_load(group).items())]
+
+
+def names(group: str) -> list[str]:
+    """Registered names in ``group``, sorted."""
+    return sorted(_load(group))
+
+
+def get(group: str, name_or_class: str | type) -> type:
+    """The component class registered in ``group`` under a name, or the class itself.
+
+    ``name_or_class`` may be a registered name, ``"<distribution>:<name>"``,
+    or a class (which must derive from the group's base class).
+    """
+    table = _load(group)
+    base = _base_classes()[group]
+    if isinstance(name_or_class, type):
+        if not issubclass(name_or_class, base):
+            raise UnknownComponentError(
+                f"{name_or_class.__name__} is not a {base.__name__} subclass, so it cannot be "
+                f"used as a component of group {group!r}"
+            )
+        return name_or_class
+    if not isinstance(name_or_class, str):
+        raise UnknownComponentError(
+            f"a {group} component is named by a string or given as a class, got {name_or_class!r}"
+        )
+    if name_or_class in table:
+        return table[name_or_class].cls
+    if ":" in name_or_class and name_or_class in _shadowed.get(group, {}):
+        return _shadowed[group][name_or_class].cls
+    available = ", ".join(sorted(table)) or "(none)"
+    raise UnknownComponentError(
+        f"no {group} component named {name_or_class!r}; available: {available}"
+    )
+
+
+def name_of(obj: Any, group: str) -> str | None:
+    """The registered name of a component instance or class, if it has one."""
+    cls = obj if isinstance(obj, type) else type(obj)
+    for entry in _load(group).values():
+        if entry.cls is cls:
+            return entry.name
+    return None
+
+
+def create(group: str, name_or_class: str | type, /, **params: Any) -> Any:
+    """Instantiate a registered component with keyword parameters."""
+    return get(group, name_or_class)(**params)

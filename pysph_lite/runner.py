@@ -1,0 +1,155 @@
+"""Running a :class:`~pysph_lite.cases.base.Case` and writing its results.
+
+Files written to the output directory:
+
+* ``summary.json`` -- case, preset, particle counts, steps, dt, wall time,
+  and ``errors``: a list of ``{"t", "l2", "linf"}`` at the report times;
+* ``profiles.csv`` -- the case's profile columns, one row per fluid particle
+  per report time (``t,x,y,vx`` for the channel flows);
+* ``<case>.png`` -- the case's figure (needs matplotlib).
+
+Results are rewritten after every report time, so a run that stops early
+keeps what it had.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata as md
+import logging
+import math
+import time
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from . import registry
+from .cases.base import Case
+from .errors import SimulationDiverged
+from .output import write_csv, write_json
+from .simulation import Simulation
+
+log = logging.getLogger(__name__)
+
+
+def _version() -> str:
+    try:
+        return md.version("pysph-lite")
+    except md.PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "unknown"
+
+
+def report_times(case: Case, t_end: float) -> list[float]:
+    """The case's report times up to ``t_end``, and ``t_end`` itself."""
+    times = [t for t in case.report_times if t <= t_end * (1 + 1e-12)]
+    if not times or abs(times[-1] - t_end) > 1e-12 * max(1.0, t_end):
+        times.append(t_end)
+    return times
+
+
+def run_case(case: Case, *, t_end: float | None = None, out: str | Path | None = None,
+             progress: bool = False, times: Sequence[float] | None = None,
+             plot: bool = True) -> dict[str, Any]:
+    """Build, run and measure ``case``; write its files to ``out`` (if given).
+
+    Returns the summary dictionary (also written as ``summary.json``). A run
+    that diverges writes what it had, with ``"status": "diverged"`` and the
+    error message, then re-raises.
+    """
+    t_end = case.default_t_end if t_end is None else float(t_end)
+    times = list(times) if times is not None else report_times(case, t_end)
+    sim = case.build()
+    name = registry.name_of(case, "cases") or type(case).__name__.lower()
+    out_dir = Path(out) if out is not None else None
+    records: list[dict[str, Any]] = []
+    summary: dict[str, Any] = {
+        "case": name, "preset": case.preset, **case.counts(sim),
+        "steps": 0, "dt": None, "wall_time_s": 0.0, "errors": [],
+        "status": "running", "parameters": case.parameters(),
+        "components": components(sim), "pysph_lite_version": _version(),
+    }
+    start = time.perf_counter()
+
+    def observe(s: Simulation) -> None:
+        err = case.errors(s)
+        records.append({"t": s.t, "errors": err, "profile": case.profile(s)})
+        summary["errors"].append({"t": s.t, **err})
+        log.info("t = %.6g s: %s", s.t, ", ".join(f"{k} = {v:.4g}" for k, v in err.items()))
+        _update(summary, s, start)
+        if out_dir is not None:
+            write_results(out_dir, name, case, summary, records, plot=False)
+
+    try:
+        sim.run(t_end, output_times=times, observers=[observe], progress=progress)
+    except SimulationDiverged as exc:
+        summary["status"] = "diverged"
+        summary["message"] = str(exc)
+        _update(summary, sim, start)
+        if out_dir is not None:
+            write_results(out_dir, name, case, summary, records, plot=plot)
+        raise
+    summary["status"] = "completed"
+    _update(summary, sim, start)
+    if out_dir is not None:
+        write_results(out_dir, name, case, summary, records, plot=plot)
+    return summary
+
+
+def _update(summary: dict[str, Any], sim: Simulation, start: float) -> None:
+    summary["steps"] = sim.step_count
+    summary["t"] = sim.t
+    summary["dt"] = None if math.isnan(sim.last_dt) else sim.last_dt
+    summary["wall_time_s"] = time.perf_counter() - start
+    summary["neighbour_builds"] = sim.neighbours.builds
+    n_fluid = sim.particles.n_fluid
+    wall = summary["wall_time_s"]
+    summary["fluid_particle_steps_per_s"] = (n_fluid * sim.step_count / wall) if wall > 0 else None
+
+
+def components(sim: Simulation) -> dict[str, Any]:
+    """Registry names (or class names) of a simulation's components."""
+
+    def label(obj: Any, group: str) -> str:
+        return registry.name_of(obj, group) or type(obj).__name__
+
+    return {
+        "kernel": label(sim.kernel, "kernels"), "h": sim.h,
+        "eos": label(sim.eos, "eos"), "density": label(sim.density, "density"),
+        "viscosity": None if sim.viscosity is None else label(sim.viscosity, "viscosity"),
+        "boundaries": [label(b, "boundaries") for b in sim.boundaries],
+        "integrator": label(sim.integrator, "integrators"), "xsph": sim.xsph,
+    }
+
+
+def write_results(out_dir: Path, name: str, case: Case, summary: dict[str, Any],
+                  records: list[dict[str, Any]], *, plot: bool = True) -> None:
+    """Write ``summary.json``, ``profiles.csv`` and (if ``plot``) ``<name>.png``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_json(out_dir / "summary.json", summary)
+    if records:
+        cols = list(records[0]["profile"].keys())
+        rows = []
+        for rec in records:
+            prof = rec["profile"]
+            for k in range(len(prof[cols[0]])):
+                rows.append([rec["t"], *(float(prof[c][k]) for c in cols)])
+        write_csv(out_dir / "profiles.csv", ["t", *cols], rows)
+    if plot and records:
+        try:
+            case.plot(records, out_dir / f"{name}.png")
+        except ImportError as exc:
+            if not (exc.name or "").startswith("matplotlib"):
+                raise
+            warnings.warn("matplotlib is not installed: no plot written "
+                          "(pip install 'pysph-lite[plots]')", stacklevel=2)
+
+
+def error_table(summary: dict[str, Any]) -> str:
+    """The summary's errors as a small text table (percent of the velocity scale)."""
+    lines = [f"{'t (s)':>10}  {'L2 (%)':>10}  {'Linf (%)':>10}"]
+    for row in summary["errors"]:
+        lines.append(f"{row['t']:>10.4g}  {100 * row['l2']:>10.4f}  {100 * row['linf']:>10.4f}")
+    return "\n".join(lines)
+
+
+__all__ = ["components", "error_table", "report_times", "run_case", "write_results"]

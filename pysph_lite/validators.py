@@ -1,0 +1,82 @@
+"""attrs validators whose messages name the parameter, the value and what is allowed."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigurationError
+
+
+def _name(inst: Any, attr: Any) -> str:
+    return f"{type(inst).__name__}.{attr.name}"
+
+
+def positive(inst: Any, attr: Any, value: Any) -> None:
+    """Value must be a finite real number > 0."""
+    if not _is_real(value) or not math.isfinite(value) or value <= 0:
+        raise ConfigurationError(f"{_name(inst, attr)} must be a finite number > 0, got {value!r}")
+
+
+def non_negative(inst: Any, attr: Any, value: Any) -> None:
+    """Value must be a finite real number >= 0."""
+    if not _is_real(value) or not math.isfinite(value) or value < 0:
+        raise ConfigurationError(f"{_name(inst, attr)} must be a finite number >= 0, got {value!r}")
+
+
+def optional_positive(inst: Any, attr: Any, value: Any) -> None:
+    """None, or a finite real number > 0."""
+    if value is not None:
+        positive(inst, attr, value)
+
+
+def finite(inst: Any, attr: Any, value: Any) -> None:
+    """Value must be a finite real number."""
+    if not _is_real(value) or not math.isfinite(value):
+        raise ConfigurationError(f"{_name(inst, attr)} must be a finite number, got {value!r}")
+
+
+def unit_interval(inst: Any, attr: Any, value: Any) -> None:
+    """Value must lie in [0, 1]."""
+    if not _is_real(value) or not 0.0 <= value <= 1.0:
+        raise ConfigurationError(f"{_name(inst, attr)} must lie in [0, 1], got {value!r}")
+
+
+def one_of(choices: Iterable[Any]):
+    """Value must be one of ``choices``."""
+    allowed = tuple(choices)
+
+    def check(inst: Any, attr: Any, value: Any) -> None:
+        if value not in allowed:
+            raise ConfigurationError(
+                f"{_name(inst, attr)} must be one of {allowed}, got {value!r}"
+            )
+
+    return check
+
+
+def int_at_least(lo: int):
+    """Value must be an integer >= lo."""
+
+    def check(inst: Any, attr: Any, value: Any) -> None:
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
+            raise ConfigurationError(
+                f"{_name(inst, attr)} must be an integer >= {lo}, got {value!r}")
+
+    return check
+
+
+def finite_vector(inst: Any, attr: Any, value: Any) -> None:
+    """Value must be a 1-D sequence of finite numbers."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim != 1 or not np.all(np.isfinite(arr)):
+        raise ConfigurationError(
+            f"{_name(inst, attr)} must be a 1-D vector of finite numbers, got {value!r}"
+        )
+
+
+def _is_real(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
