@@ -144,11 +144,20 @@ def write_results(out_dir: Path, name: str, case: Case, summary: dict[str, Any],
                           "(pip install 'pysph-lite[plots]')", stacklevel=2)
 
 
+#: Column titles of known metrics in :func:`error_table` (others print under their key).
+METRIC_TITLES = {"l2": "L2", "linf": "Linf", "l1": "L1"}
+
+
 def error_table(summary: dict[str, Any]) -> str:
-    """The summary's errors as a small text table (percent of the velocity scale)."""
-    lines = [f"{'t (s)':>10}  {'L2 (%)':>10}  {'Linf (%)':>10}"]
-    for row in summary["errors"]:
-        lines.append(f"{row['t']:>10.4g}  {100 * row['l2']:>10.4f}  {100 * row['linf']:>10.4f}")
+    """The summary's errors as a text table, in percent (every metric is a relative error)."""
+    rows = summary["errors"]
+    if not rows:
+        return "(no report times reached)"
+    keys = [k for k in rows[0] if k != "t"]
+    head = "".join(f"  {METRIC_TITLES.get(k, k) + ' (%)':>12}" for k in keys)
+    lines = [f"{'t (s)':>10}{head}"]
+    for row in rows:
+        lines.append(f"{row['t']:>10.4g}" + "".join(f"  {100 * row[k]:>12.4f}" for k in keys))
     return "\n".join(lines)
 
 
