@@ -27,14 +27,14 @@ def measure(preset: str, ny: int, nx: int, steps: int) -> dict[str, float]:
     dt = sim.stability_limits()["dt"]
     for _ in range(5):  # warm-up: first evaluation, neighbour list, caches
         sim.step(dt)
-    builds = sim.neighbours.builds
+    builds = sim.neighbour_builds
     t0 = time.perf_counter()
     for _ in range(steps):
         sim.step(dt)
     wall = time.perf_counter() - t0
     n = sim.particles.n_fluid
     return {"n_fluid": n, "n_total": sim.particles.n, "ms_per_step": 1e3 * wall / steps,
-            "pps": n * steps / wall, "rebuilds": sim.neighbours.builds - builds}
+            "pps": n * steps / wall, "rebuilds": sim.neighbour_builds - builds}
 
 
 def main() -> None:

@@ -31,7 +31,8 @@ class Evaluation:
         The particle set; positions are those of the evaluation (for a
         leapfrog step, the half-step positions).
     pairs:
-        Interacting pairs and their kernel values.
+        Interacting pairs and their kernel values (None on the compiled fast
+        path, whose pair loops keep their own lists).
     kernel, h:
         The kernel and the smoothing length (m).
     t:
@@ -44,10 +45,12 @@ class Evaluation:
         Periodic axes of the domain.
     boundaries:
         The boundary conditions, in the order they were given.
+    fast:
+        True when the evaluation runs on the compiled fast path.
     """
 
     particles: Particles
-    pairs: Pairs
+    pairs: Pairs | None
     kernel: Kernel
     h: float
     t: float
@@ -55,6 +58,7 @@ class Evaluation:
     eos: EquationOfState
     box: Box
     boundaries: tuple[BoundaryCondition, ...] = ()
+    fast: bool = False
 
     @property
     def volume(self) -> np.ndarray:

@@ -100,7 +100,7 @@ def _update(summary: dict[str, Any], sim: Simulation, start: float) -> None:
     summary["t"] = sim.t
     summary["dt"] = None if math.isnan(sim.last_dt) else sim.last_dt
     summary["wall_time_s"] = time.perf_counter() - start
-    summary["neighbour_builds"] = sim.neighbours.builds
+    summary["neighbour_builds"] = sim.neighbour_builds
     n_fluid = sim.particles.n_fluid
     wall = summary["wall_time_s"]
     summary["fluid_particle_steps_per_s"] = (n_fluid * sim.step_count / wall) if wall > 0 else None

@@ -17,6 +17,7 @@ The drift velocity adds the XSPH correction (eq. 20) to the fluid velocity.
 
 from __future__ import annotations
 
+import logging
 import math
 import warnings
 from collections.abc import Callable, Iterable, Sequence
@@ -35,10 +36,11 @@ from .kernels.base import Kernel
 from .neighbours import Box, NeighbourSearch
 from .pairs import Pairs, PairTopology
 from .particles import Particles
-from .validators import non_negative, optional_positive, positive, unit_interval
+from .validators import non_negative, one_of, optional_positive, positive, unit_interval
 from .viscosity.base import ViscosityModel
 
 Observer = Callable[["Simulation"], Any]
+log = logging.getLogger(__name__)
 
 
 def _instance_of(cls: type, what: str, optional: bool = False):
@@ -122,6 +124,10 @@ class Simulation:
         Fluid densities outside ``[lo, hi] · ρ0`` stop the run (None: no check).
     check_every:
         Check the fields for NaN/Inf and the density band every this many steps.
+    backend:
+        ``"numpy"``, ``"numba"`` (the compiled fast path, :mod:`pysph_lite.fast`;
+        an error if a component has none) or ``"auto"`` (numba when installed
+        and every component supports it).
     """
 
     particles: Particles = attrs.field(validator=_instance_of(Particles, "a Particles set"))
@@ -145,6 +151,7 @@ class Simulation:
     skin: float = attrs.field(default=0.2, validator=non_negative)
     density_band: tuple[float, float] | None = (0.5, 2.0)
     check_every: int = attrs.field(default=1)
+    backend: str = attrs.field(default="auto", validator=one_of(("auto", "numpy", "numba")))
 
     t: float = attrs.field(default=0.0, init=False)
     step_count: int = attrs.field(default=0, init=False)
@@ -154,6 +161,8 @@ class Simulation:
     _ctx: Evaluation | None = attrs.field(default=None, init=False, repr=False)
     _rates: Rates | None = attrs.field(default=None, init=False, repr=False)
     _topology: PairTopology | None = attrs.field(default=None, init=False, repr=False)
+    _fast: Any = attrs.field(default=None, init=False, repr=False)
+    _fluid_idx: np.ndarray = attrs.field(init=False, repr=False)
 
     def __attrs_post_init__(self) -> None:
         d = self.particles.dim
@@ -180,6 +189,7 @@ class Simulation:
                     f"Simulation.density_band must be (lo, hi) with 0 < lo < 1 < hi, got "
                     f"{self.density_band!r}")
         self._check_duplicates()
+        self._fluid_idx = np.flatnonzero(self.particles.fluid)
         lo, length = np.zeros(d), np.zeros(d)
         for bc in self.boundaries:
             bc.prepare(self.particles)
@@ -191,6 +201,7 @@ class Simulation:
                     lo[a], length[a] = b.lo[a], b.length[a]
         self.box = Box(lo, length)
         self.neighbours = NeighbourSearch(self.kernel.radius(self.h), self.skin * self.h, self.box)
+        self._fast = self._fast_evaluator()
         if self.dt is not None and not self.allow_unstable_dt:
             limits = self.stability_limits()
             if self.dt > limits["dt"] * (1 + 1e-12):
@@ -199,6 +210,31 @@ class Simulation:
                     f"{limits['dt']:.4g} s ({_describe(limits)}); lower it or pass "
                     "allow_unstable_dt=True"
                 )
+
+    def _fast_evaluator(self) -> Any:
+        if self.backend == "numpy":
+            return None
+        from . import fast
+
+        reason = fast.unsupported(self)
+        if reason is None:
+            from .fast.evaluator import FastEvaluator
+
+            return FastEvaluator(self)
+        if self.backend == "numba":
+            raise ConfigurationError(f"backend='numba' is not possible: {reason}")
+        log.info("using the numpy path: %s", reason)
+        return None
+
+    @property
+    def backend_in_use(self) -> str:
+        """``"numba"`` if the compiled fast path evaluates this run, else ``"numpy"``."""
+        return "numpy" if self._fast is None else "numba"
+
+    @property
+    def neighbour_builds(self) -> int:
+        """How many times the neighbour list has been built."""
+        return self.neighbours.builds if self._fast is None else self._fast.neighbours.builds
 
     def _check_duplicates(self) -> None:
         from scipy.spatial import cKDTree
@@ -239,9 +275,15 @@ class Simulation:
         for bc in self.boundaries:
             bc.wrap(self.particles)
         self.neighbours.reset()
+        if self._fast is not None:
+            self._fast.reset()
 
     def accelerations(self, state: Particles | None = None) -> Rates:
         """One force evaluation at the current positions and velocities (see module docstring)."""
+        if self._fast is not None:
+            self._rates = self._fast.accelerations()
+            self._ctx = self._fast.last_evaluation
+            return self._rates
         p = self.particles
         ctx = Evaluation(p, self._pairs(), self.kernel, self.h, self.t, self.body_force,
                          self.eos, self.box, self.boundaries)
@@ -279,7 +321,10 @@ class Simulation:
         if self.xsph > 0:
             for bc in self.boundaries:
                 bc.set_velocity(ctx)
-            u += xsph_correction(ctx, self.xsph)
+            if self._fast is not None:
+                self._fast.xsph(u)
+            else:
+                u += xsph_correction(ctx, self.xsph)
         u[~p.fluid] = 0.0
         for bc in self.boundaries:
             moving = bc.drift_velocity(p)
@@ -291,12 +336,13 @@ class Simulation:
     def stability_limits(self) -> dict[str, float]:
         """Time-step limits (s): ``cfl``, ``viscous``, ``force`` and their minimum ``dt``."""
         p = self.particles
-        fl = p.fluid
-        c = float(np.max(self.eos.sound_speed(p.rho[fl])))
-        vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", p.v[fl], p.v[fl]))))
+        fl = self._fluid_idx
+        rho_f = p.rho.take(fl)
+        c = float(np.max(self.eos.sound_speed(rho_f)))
+        vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", p.v, p.v).take(fl))))
         limits = {"cfl": self.cfl * self.h / (c + vmax) if c + vmax > 0 else math.inf}
         if self.viscosity is not None:
-            nu = self.viscosity.max_kinematic(p.rho[fl])
+            nu = self.viscosity.max_kinematic(rho_f)
             limits["viscous"] = self.viscous_factor * self.h * self.h / nu
         assert self.body_force is not None
         fmag = float(np.linalg.norm(self.body_force))
@@ -364,6 +410,15 @@ class Simulation:
     def check_state(self) -> None:
         """Raise :class:`SimulationDiverged` on NaN/Inf or a density outside the band."""
         p = self.particles
+        # Quick screen: a sum is finite when every term is (barring overflow, which
+        # the detailed check below then clears).
+        if all(math.isfinite(float(getattr(p, f).sum())) for f in ("x", "v", "rho", "p")):
+            if self.density_band is None:
+                return
+            rho_f = p.rho.take(self._fluid_idx)
+            lo, hi = self.density_band
+            if lo * self.eos.rho0 <= rho_f.min() and rho_f.max() <= hi * self.eos.rho0:
+                return
         fl = p.fluid
         for name in ("x", "v", "rho", "p"):
             arr = getattr(p, name)

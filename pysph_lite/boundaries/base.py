@@ -27,6 +27,7 @@ what it changes.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import ClassVar
 
 import attrs
 import numpy as np
@@ -38,7 +39,15 @@ from ..particles import Particles
 
 @attrs.define(eq=False)
 class BoundaryCondition(ABC):
-    """A boundary of the fluid domain."""
+    """A boundary of the fluid domain.
+
+    Set the class attribute ``uses_pairs = False`` if no hook reads
+    ``ctx.pairs``; such a boundary also runs on the compiled fast path, where
+    ``ctx.pairs`` is None.
+    """
+
+    #: Whether the hooks read ``ctx.pairs`` (the numpy path's pair geometry).
+    uses_pairs: ClassVar[bool] = True
 
     @abstractmethod
     def prepare(self, particles: Particles) -> None:

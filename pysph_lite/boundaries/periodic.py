@@ -21,6 +21,8 @@ class PeriodicBoundary(BoundaryCondition):
     through a face re-enters through the other (seed paper, section 4).
     """
 
+    uses_pairs = False
+
     axis: int = attrs.field(validator=int_at_least(0))
     lo: float = attrs.field(validator=finite)
     hi: float = attrs.field(validator=finite)

@@ -56,6 +56,8 @@ class WallBoundary(BoundaryCondition):
         particles move with it.
     """
 
+    uses_pairs = False
+
     indices: np.ndarray = attrs.field(converter=_index_array)
     velocity: np.ndarray | None = attrs.field(default=None, converter=_vector)
     _owner: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
@@ -88,19 +90,6 @@ class WallBoundary(BoundaryCondition):
     def drift_velocity(self, particles: Particles) -> tuple[np.ndarray, np.ndarray]:
         assert self.velocity is not None
         return self.indices, np.broadcast_to(self.velocity, (self.indices.size, particles.dim))
-
-    def _wall_fluid_pairs(self, ctx: Evaluation
-                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(wall index, fluid index, W, x_wall - x_fluid) for wall-fluid pairs in ``ctx.pairs``."""
-        assert self._owner is not None
-        pairs, fluid = ctx.pairs, ctx.particles.fluid
-        a = self._owner[pairs.i] & fluid[pairs.j]
-        b = self._owner[pairs.j] & fluid[pairs.i]
-        w = np.concatenate([pairs.i[a], pairs.j[b]])
-        f = np.concatenate([pairs.j[a], pairs.i[b]])
-        W = np.concatenate([pairs.W[a], pairs.W[b]])
-        dx = np.concatenate([pairs.dx[:, a], -pairs.dx[:, b]], axis=1).T
-        return w, f, W, dx
 
 
 @attrs.define(eq=False)
@@ -172,13 +161,26 @@ class AdamiWall(WallBoundary):
 
     Velocity ``v_w = 2 v_wall - Σ_f v_f W_wf / Σ_f W_wf`` (their eq. 23),
     pressure ``p_w = Σ_f (p_f + ρ_f g·(x_w - x_f)) W_wf / Σ_f W_wf`` (eq. 27;
-    walls at constant velocity), density from the inverse EOS.
+    walls at constant velocity), density from the inverse EOS. The sums run
+    over the fluid particles within the kernel support of each virtual
+    particle, found by the wall's own search.
     """
 
     _pairs: tuple[np.ndarray, ...] | None = attrs.field(default=None, init=False, repr=False)
+    _search: CrossSearch | None = attrs.field(default=None, init=False, repr=False)
 
     def update(self, ctx: Evaluation) -> None:
-        self._pairs = self._wall_fluid_pairs(ctx)
+        p = ctx.particles
+        rc = ctx.kernel.radius(ctx.h)
+        if self._search is None:
+            self._search = CrossSearch(rc, 0.1 * rc, ctx.box)
+        fluid_idx = np.flatnonzero(p.fluid)
+        k, fl = self._search.candidates(p.x[self.indices], p.x[fluid_idx])
+        w, f = self.indices[k], fluid_idx[fl]
+        dx = p.x[w] - p.x[f]
+        ctx.box.minimum_image(dx)
+        W = ctx.kernel.W(np.sqrt(np.einsum("pk,pk->p", dx, dx)), ctx.h)
+        self._pairs = (w, f, W, dx)
 
     def set_velocity(self, ctx: Evaluation) -> None:
         assert self._pairs is not None and self.velocity is not None
@@ -267,6 +269,8 @@ class ExtrapolatedWall(WallBoundary):
     radius: float = attrs.field(default=1.0, kw_only=True, validator=positive)
     _offset: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
     _normal: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
+    _fluid_idx: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
+    _exps: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
     _search: CrossSearch | None = attrs.field(default=None, init=False, repr=False)
     _coef: tuple[np.ndarray, ...] | None = attrs.field(default=None, init=False, repr=False)
 
@@ -284,6 +288,8 @@ class ExtrapolatedWall(WallBoundary):
         deep = depth > 0
         self._normal[deep] = self._offset[deep] / depth[deep, None]
         self._search = None
+        self._fluid_idx = np.flatnonzero(particles.fluid)
+        self._exps = _monomial_exponents(d, self.order)
 
     def update(self, ctx: Evaluation) -> None:
         assert self._offset is not None
@@ -292,19 +298,28 @@ class ExtrapolatedWall(WallBoundary):
         r_fit = self.radius * kernel.radius(h)
         if self._search is None:
             self._search = CrossSearch(r_fit, 0.1 * r_fit, ctx.box)
-        fluid_idx = np.flatnonzero(p.fluid)
-        s = p.x[self.indices] + self._offset
+        fluid_idx = self._fluid_idx
+        xw = p.x[self.indices]
+        s = xw + self._offset
         k, fl = self._search.candidates(s, p.x[fluid_idx])
         f = fluid_idx[fl]
-        dq = p.x[f] - s[k]
-        ctx.box.minimum_image(dq)
-        dist = np.sqrt(np.einsum("pk,pk->p", dq, dq))
-        weight = kernel.W(dist, r_fit / kernel.support)
-        exps = _monomial_exponents(d, self.order)
-        phi = _basis(dq / h, exps)
+        exps = self._exps
         nb = exps.shape[0]
-        nw = self.indices.size
-        counts = np.bincount(k, weight > 0, minlength=nw)
+        h_fit = r_fit / kernel.support
+        if ctx.fast and callable(getattr(type(kernel), "scalar", None)):
+            from ..fast.evaluator import compiled_shape
+            from ..fast.walls import mls_fit
+
+            s_w = kernel.sigma / h_fit**d
+            weight, alpha, beta, x_wf, counts = mls_fit(
+                compiled_shape(type(kernel)), k, f, p.x, s, xw, ctx.box.length,
+                h, h_fit, s_w, (kernel.support * h_fit) ** 2, exps)
+            self._check_counts(counts, nb, r_fit)
+        else:
+            weight, alpha, beta, x_wf = self._fit(ctx, k, f, s, exps, h_fit, r_fit)
+        self._coef = (k, f, alpha, beta, weight, x_wf)
+
+    def _check_counts(self, counts: np.ndarray, nb: int, r_fit: float) -> None:
         too_few = np.flatnonzero(counts < nb)
         if too_few.size:
             raise ConfigurationError(
@@ -312,6 +327,19 @@ class ExtrapolatedWall(WallBoundary):
                 f"have fewer than {nb} fluid particles within the fit radius {r_fit:.4g} m; "
                 "raise `radius` or lower `order`"
             )
+
+    def _fit(self, ctx: Evaluation, k: np.ndarray, f: np.ndarray, s: np.ndarray,
+             exps: np.ndarray, h_fit: float, r_fit: float) -> tuple[np.ndarray, ...]:
+        """Fit weights by numpy: (w, α, β, x_w - x_f) per (virtual, fluid) pair."""
+        p, kernel, h = ctx.particles, ctx.kernel, ctx.h
+        nb = exps.shape[0]
+        nw = self.indices.size
+        dq = p.x[f] - s[k]
+        ctx.box.minimum_image(dq)
+        dist = np.sqrt(np.einsum("pk,pk->p", dq, dq))
+        weight = kernel.W(dist, h_fit)
+        phi = _basis(dq / h, exps)
+        self._check_counts(np.bincount(k, weight > 0, minlength=nw), nb, r_fit)
         # Moment matrices A_w = Σ_f w φ φᵀ, one segment of sorted pairs per virtual particle.
         starts = np.searchsorted(k, np.arange(nw))
         outer = (weight[:, None, None] * phi[:, :, None] * phi[:, None, :]).reshape(-1, nb * nb)
@@ -329,7 +357,7 @@ class ExtrapolatedWall(WallBoundary):
         beta = weight[:, None] * np.einsum("pb,pbk->pk", phi, yk[:, :, 1:]) / h
         x_wf = p.x[self.indices][k] - p.x[f]
         ctx.box.minimum_image(x_wf)
-        self._coef = (k, f, alpha, beta, weight, x_wf)
+        return weight, alpha, beta, x_wf
 
     def _ghost_sums(self, ctx: Evaluation, coef: np.ndarray) -> np.ndarray:
         assert self._coef is not None and self.velocity is not None
@@ -341,19 +369,36 @@ class ExtrapolatedWall(WallBoundary):
 
     def set_velocity(self, ctx: Evaluation) -> None:
         assert self._coef is not None
+        if ctx.fast:
+            from ..fast.walls import ghost_velocity
+
+            k, f, alpha = self._coef[:3]
+            ghost_velocity(k, f, alpha, ctx.particles.v, self.velocity, self.indices)
+            return
         ctx.particles.v[self.indices] = self.velocity + self._ghost_sums(ctx, self._coef[2])
 
     def set_pressure(self, ctx: Evaluation) -> None:
-        assert self._coef is not None
+        assert self._coef is not None and self._normal is not None
         k, f, _, _, weight, x_wf = self._coef
-        w_global = self.indices[k]
-        num, den = _hydrostatic_pressure(ctx, w_global, f, weight, x_wf, self.indices,
-                                         self._normal[k])
+        if ctx.fast:
+            from ..fast.walls import ghost_pressure_sums
+
+            p = ctx.particles
+            num, den = ghost_pressure_sums(k, f, weight, x_wf, self._normal, p.rho, p.p,
+                                           ctx.body_force, self.indices.size)
+        else:
+            num, den = _hydrostatic_pressure(ctx, self.indices[k], f, weight, x_wf,
+                                             self.indices, self._normal[k])
         _set_pressure_and_density(ctx, self.indices, num, den)
 
     def set_velocity_gradient(self, ctx: Evaluation, G: np.ndarray) -> None:
         assert self._coef is not None and self.velocity is not None
         k, f, _, beta = self._coef[:4]
+        if ctx.fast:
+            from ..fast.walls import ghost_gradient
+
+            ghost_gradient(k, f, beta, ctx.particles.v, self.velocity, self.indices, G)
+            return
         d = ctx.particles.dim
         nw = self.indices.size
         dv = ctx.particles.v[f] - self.velocity

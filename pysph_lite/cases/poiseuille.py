@@ -120,6 +120,8 @@ class PoiseuilleCase(Case):
         Virtual particle layers per wall (None: enough to fill the support).
     dt:
         Fixed time step (None: from the stability limits).
+    backend:
+        ``"auto"``, ``"numpy"`` or ``"numba"`` (see :class:`~pysph_lite.simulation.Simulation`).
     """
 
     presets: ClassVar[dict[str, str]] = {
@@ -149,6 +151,7 @@ class PoiseuilleCase(Case):
     layers: int | None = attrs.field(
         default=None, validator=attrs.validators.optional(int_at_least(1)))
     dt: float | None = attrs.field(default=None, validator=optional_positive)
+    backend: str = attrs.field(default="auto", validator=one_of(("auto", "numpy", "numba")))
 
     # ---- configuration --------------------------------------------------------------
     def choice(self, key: str) -> Any:
@@ -234,6 +237,7 @@ class PoiseuilleCase(Case):
             body_force=np.array([self.F, 0.0]),
             xsph=self.choice("xsph"),
             dt=self.dt,
+            backend=self.backend,
         )
 
     # ---- measuring ------------------------------------------------------------------

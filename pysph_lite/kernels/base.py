@@ -16,6 +16,11 @@ vectors and guards ``r -> 0`` (where the gradient of a smooth radial kernel
 is zero). Arrays of any shape are accepted for ``r``; ``dx`` has shape
 ``(..., d)``.
 
+A kernel may also define a static method ``scalar(q) -> (f(q), f'(q))``
+for one float ``q``, written in plain arithmetic (``max``, ``math``, no
+arrays): the compiled fast path (:mod:`pysph_lite.fast`) then fuses it into
+its pair loops. It must agree with :meth:`shape` and :meth:`dshape`.
+
 ``consistency_order`` declares the highest moment order ``n`` for which the
 continuous moments ``M_1 .. M_n`` of eq. (14) vanish. A non-negative symmetric
 kernel has order 1 (M1 = 0 by symmetry, M2 > 0).

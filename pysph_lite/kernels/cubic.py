@@ -40,5 +40,14 @@ class CubicSpline(Kernel):
         t1s = t1 * t1
         return (t2s * t2 - 4.0 * t1s * t1) / 6.0, -0.5 * t2s + 2.0 * t1s
 
+    @staticmethod
+    def scalar(q: float) -> tuple[float, float]:
+        """f(q) and f'(q) for one q, in plain arithmetic (compiled by the fast path)."""
+        t2 = max(2.0 - q, 0.0)
+        t1 = max(1.0 - q, 0.0)
+        t2s = t2 * t2
+        t1s = t1 * t1
+        return (t2s * t2 - 4.0 * t1s * t1) / 6.0, -0.5 * t2s + 2.0 * t1s
+
     def normalisation(self, dim: int) -> float:
         return {1: 1.0, 2: 15.0 / (7.0 * math.pi), 3: 3.0 / (2.0 * math.pi)}[dim]

@@ -1,0 +1,228 @@
+"""The fast-path evaluation: the same steps as :meth:`Simulation.accelerations`, compiled."""
+
+from __future__ import annotations
+
+import functools
+import logging
+import math
+from typing import TYPE_CHECKING, Any
+
+import attrs
+import numba as nb
+import numpy as np
+
+from ..context import Evaluation
+from ..density.builtin import ContinuityDensity
+from ..errors import ConfigurationError
+from ..integrators.base import Rates
+from ..viscosity.builtin import MorrisViscosity, StrainRateViscosity
+from . import loops, loops2d
+from .support import kernel_is_compiled
+
+if TYPE_CHECKING:
+    from ..simulation import Simulation
+
+log = logging.getLogger(__name__)
+
+
+@functools.cache
+def compiled_shape(kernel_cls: type) -> Any:
+    """numba-compiled ``scalar(q) -> (f, f')`` of a kernel class (cached per class)."""
+    return nb.njit(cache=False)(kernel_cls.scalar)
+
+
+def _tree_half_list(x: np.ndarray, box_lo: np.ndarray, box_len: np.ndarray, radius: float
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """CSR half list (j > i) from scipy's k-d tree, for boxes too small for the cell list."""
+    from ..neighbours import Box, NeighbourSearch
+
+    search = NeighbourSearch(radius, 0.0, Box(box_lo.copy(), box_len.copy()))
+    search.build(x)
+    assert search.i is not None and search.j is not None
+    start = np.zeros(x.shape[0] + 1, dtype=np.int64)
+    np.cumsum(np.bincount(search.i, minlength=x.shape[0]), out=start[1:])
+    return start, search.j.astype(np.int32)
+
+
+@attrs.define
+class CellListNeighbours:
+    """Half neighbour list from a compiled cell list, reused while particles move < skin/2."""
+
+    cutoff: float
+    skin: float
+    box_lo: np.ndarray
+    box_len: np.ndarray
+    builds: int = 0
+    start: np.ndarray | None = None
+    nbr: np.ndarray | None = None
+    _x_ref: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the list."""
+        self._x_ref = None
+
+    def needs_rebuild(self, x: np.ndarray) -> bool:
+        """True if no list exists or a particle moved more than skin/2 since the build."""
+        if self._x_ref is None or self._x_ref.shape != x.shape:
+            return True
+        return loops.max_displacement2(x, self._x_ref) > (0.5 * self.skin) ** 2
+
+    def build(self, x: np.ndarray) -> None:
+        """Build the list for ``x`` (inside the periodic cell)."""
+        radius = self.cutoff + self.skin
+        periodic = self.box_len > 0
+        lo = x.min(axis=0)
+        hi = x.max(axis=0)
+        ncell = np.empty(x.shape[1], dtype=np.int64)
+        size = np.empty(x.shape[1])
+        for k in range(x.shape[1]):
+            if periodic[k]:
+                ncell[k] = max(1, math.floor(self.box_len[k] / radius))
+                size[k] = self.box_len[k] / ncell[k]
+            else:
+                ncell[k] = math.floor((hi[k] - lo[k]) / radius) + 1
+                size[k] = radius
+        if np.any(periodic & (ncell < 3)):
+            # Too few cells across a period for the 27-cell stencil: use the k-d tree.
+            self.start, self.nbr = _tree_half_list(x, self.box_lo, self.box_len, radius)
+        else:
+            self.start, self.nbr = loops.half_list(
+                x, lo, size, ncell, periodic, self.box_lo, self.box_len, radius)
+        self._x_ref = x.copy()
+        self.builds += 1
+
+
+@attrs.define(eq=False)
+class FastEvaluator:
+    """Compiled right-hand side for a :class:`~pysph_lite.simulation.Simulation`."""
+
+    sim: Simulation
+    neighbours: CellListNeighbours = attrs.field(init=False)
+    _W: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0))
+    _F: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0))
+    _G: np.ndarray = attrs.field(init=False, factory=lambda: np.empty((0, 0)))
+    _ctx: Evaluation | None = attrs.field(default=None, init=False)
+    _compiled: bool = attrs.field(default=False, init=False)
+    _shape: Any = attrs.field(default=None, init=False)
+    _loops: Any = attrs.field(default=None, init=False)
+    _act: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.int32))
+    _act_start: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.int64))
+    _W0: float = attrs.field(default=0.0, init=False)
+    _no_tau: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros((1, 1, 1)))
+    _fluid: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, bool))
+    _virtual: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, bool))
+
+    def __attrs_post_init__(self) -> None:
+        sim = self.sim
+        self.neighbours = CellListNeighbours(
+            sim.kernel.radius(sim.h), sim.skin * sim.h, sim.box.lo.copy(), sim.box.length.copy())
+        k = sim.kernel
+        self._compiled = kernel_is_compiled(type(k))
+        self._shape = compiled_shape(type(k)) if self._compiled else None
+        self._loops = loops2d if k.dim == 2 else loops
+        self._W0 = float(k.W(0.0, sim.h))
+        d = sim.particles.dim
+        self._no_tau = np.zeros((1, d, d))
+        self._fluid = np.flatnonzero(sim.particles.fluid)
+        self._virtual = np.flatnonzero(~sim.particles.fluid)
+        if not self._compiled:
+            log.info("kernel %s has no scalar() shape: its values are computed by numpy",
+                     type(k).__name__)
+
+    def reset(self) -> None:
+        """Forget the neighbour list."""
+        self.neighbours.reset()
+
+    def _update_neighbours(self) -> None:
+        sim, nb_ = self.sim, self.neighbours
+        if nb_.start is None or nb_.needs_rebuild(sim.particles.x):
+            sim.wrap()
+            nb_.build(sim.particles.x)
+            assert nb_.nbr is not None
+            P = nb_.nbr.size
+            self._W = np.empty(P)
+            self._F = np.empty(P)
+            self._G = np.empty((sim.particles.dim, P))
+            self._act = np.empty(P, dtype=nb_.nbr.dtype)
+            self._act_start = np.empty(sim.particles.n + 1, dtype=np.int64)
+
+    def _kernel_values(self) -> np.ndarray:
+        """Active pairs with W, F and ∇W; return Σ_b m_b W_ab (no self term)."""
+        sim, nb_ = self.sim, self.neighbours
+        p = sim.particles
+        h = sim.h
+        k = sim.kernel
+        rho_sum = np.empty(p.n)
+        if self._compiled:
+            s_w = k.sigma / h**k.dim
+            self._loops.geometry_density(
+                self._shape, p.x, nb_.start, nb_.nbr, nb_.box_len, 1.0 / h, s_w, s_w / h,
+                k.radius(h) ** 2, p.m, self._W, self._F, self._G, rho_sum, self._act_start,
+                self._act)
+        else:
+            # Kernel values by numpy on all candidates, then compacted like the compiled pass.
+            r = np.empty(self._W.size)
+            loops.pair_distances(p.x, nb_.start, nb_.nbr, nb_.box_len, r)
+            W, dWdr = k.evaluate(r, h)
+            self._W[:] = W
+            loops.geometry_numpy_kernel(p.x, nb_.start, nb_.nbr, nb_.box_len, r, self._W,
+                                        np.ascontiguousarray(dWdr), self._F, self._G,
+                                        self._act_start, self._act)
+            loops.mass_sum_W(self._act_start, self._act, p.m, self._W, rho_sum)
+        return rho_sum
+
+    def accelerations(self) -> Rates:
+        """One force evaluation (same order as the numpy path)."""
+        sim = self.sim
+        p = sim.particles
+        self._update_neighbours()
+        L = self._loops
+        ctx = Evaluation(p, None, sim.kernel, sim.h, sim.t, sim.body_force, sim.eos, sim.box,
+                         sim.boundaries, fast=True)
+        for bc in sim.boundaries:
+            bc.update(ctx)
+        for bc in sim.boundaries:
+            bc.set_velocity(ctx)
+        rho_sum = self._kernel_values()
+        start, act, W, F, G_ = self._act_start, self._act, self._W, self._F, self._G
+        drhodt = None
+        if isinstance(sim.density, ContinuityDensity):
+            drhodt = np.empty(p.n)
+            L.continuity(start, act, G_, p.v, p.m, drhodt)
+            drhodt[~p.fluid] = 0.0
+        else:
+            p.rho[p.fluid] = (p.m * self._W0 + rho_sum)[p.fluid]
+        p.p[:] = sim.eos.pressure(p.rho)
+        for bc in sim.boundaries:
+            bc.set_pressure(ctx)
+        visc = sim.viscosity
+        d = p.dim
+        tau = self._no_tau
+        mode, mu2, eta2 = 0, 0.0, 0.0
+        if isinstance(visc, StrainRateViscosity):
+            G = np.empty((p.n, d, d))
+            L.velocity_gradient(start, act, G_, p.v, p.m, p.rho, G)
+            for bc in sim.boundaries:
+                bc.set_velocity_gradient(ctx, G)
+            tau = np.empty_like(G)
+            loops.viscous_stress(G, visc.mu, visc.trace_factor, p.rho, tau)
+            mode = 1
+        elif isinstance(visc, MorrisViscosity):
+            mode, mu2, eta2 = 2, 2.0 * visc.mu, (visc.eta * sim.h) ** 2
+        a = np.empty((p.n, d))
+        L.momentum(start, act, W, F, G_, p.v, p.m, p.rho, p.p, tau, mode, mu2, eta2, a)
+        a[self._fluid] += sim.body_force
+        a[self._virtual] = 0.0
+        self._ctx = ctx
+        return Rates(a, drhodt)
+
+    def xsph(self, u: np.ndarray) -> None:
+        """Add the XSPH correction (eq. 20) to ``u`` (holding v), using the cached kernel values."""
+        sim = self.sim
+        p = sim.particles
+        self._loops.xsph(self._act_start, self._act, self._W, p.v, p.m, p.rho, sim.xsph, u)
+
+    @property
+    def last_evaluation(self) -> Evaluation | None:
+        """Context of the latest evaluation (``pairs`` is None on the fast path)."""
+        return self._ctx

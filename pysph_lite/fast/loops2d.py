@@ -1,0 +1,165 @@
+"""Compiled pair loops specialised to two dimensions.
+
+The same passes as :mod:`pysph_lite.fast.loops`, written with scalar
+components: numba does not unroll loops over a run-time dimension, and the
+2-D channel and vortex cases are where speed matters most (this form runs
+the pair loops two to three times faster). Both modules are checked against
+the numpy path by the test suite.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from .loops import FASTMATH
+
+_jit = nb.njit(cache=True, fastmath=FASTMATH, nogil=True)
+
+
+@_jit
+def geometry_density(shape, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
+                     rho_sum, act_start, act):
+    """Active pairs (r < rc) with W, F = (dW/dr)/r and ∇W; Σ_b m_b W_ab (no self term)."""
+    n = x.shape[0]
+    L0, L1 = box_len[0], box_len[1]
+    rho_sum[:] = 0.0
+    c = 0
+    for i in range(n):
+        xi, yi, mi = x[i, 0], x[i, 1], m[i]
+        acc = 0.0
+        act_start[i] = c
+        for p in range(start[i], start[i + 1]):
+            j = nbr[p]
+            dx = xi - x[j, 0]
+            dy = yi - x[j, 1]
+            if L0 > 0.0:
+                if dx > 0.5 * L0:
+                    dx -= L0
+                elif dx < -0.5 * L0:
+                    dx += L0
+            if L1 > 0.0:
+                if dy > 0.5 * L1:
+                    dy -= L1
+                elif dy < -0.5 * L1:
+                    dy += L1
+            r2 = dx * dx + dy * dy
+            if r2 < rc2:
+                r = np.sqrt(r2)
+                f, df = shape(r * inv_h)
+                w = s_w * f
+                ff = s_dw * df / r if r > 0.0 else 0.0
+                W[c] = w
+                F[c] = ff
+                G[0, c] = dx * ff
+                G[1, c] = dy * ff
+                act[c] = j
+                c += 1
+                acc += m[j] * w
+                rho_sum[j] += mi * w
+        rho_sum[i] += acc
+    act_start[n] = c
+
+
+@_jit
+def continuity(start, nbr, G, v, m, out):
+    """dρ_a/dt = Σ_b m_b v_ab · ∇_a W_ab."""
+    n = v.shape[0]
+    out[:] = 0.0
+    for i in range(n):
+        acc = 0.0
+        mi, vxi, vyi = m[i], v[i, 0], v[i, 1]
+        for p in range(start[i], start[i + 1]):
+            j = nbr[p]
+            s = (vxi - v[j, 0]) * G[0, p] + (vyi - v[j, 1]) * G[1, p]
+            acc += m[j] * s
+            out[j] += mi * s
+        out[i] += acc
+
+
+@_jit
+def velocity_gradient(start, nbr, G, v, m, rho, out):
+    """out[a, k, l] = Σ_b (m_b/ρ_b) (v_b - v_a)_l ∂_k W_ab."""
+    n = v.shape[0]
+    V = m / rho
+    out[:] = 0.0
+    for i in range(n):
+        Vi, vxi, vyi = V[i], v[i, 0], v[i, 1]
+        a00 = a01 = a10 = a11 = 0.0
+        for p in range(start[i], start[i + 1]):
+            j = nbr[p]
+            gx, gy = G[0, p], G[1, p]
+            ux, uy = v[j, 0] - vxi, v[j, 1] - vyi
+            Vj = V[j]
+            a00 += Vj * (ux * gx)
+            a01 += Vj * (uy * gx)
+            a10 += Vj * (ux * gy)
+            a11 += Vj * (uy * gy)
+            out[j, 0, 0] += Vi * (ux * gx)
+            out[j, 0, 1] += Vi * (uy * gx)
+            out[j, 1, 0] += Vi * (ux * gy)
+            out[j, 1, 1] += Vi * (uy * gy)
+        out[i, 0, 0] += a00
+        out[i, 0, 1] += a01
+        out[i, 1, 0] += a10
+        out[i, 1, 1] += a11
+
+
+@_jit
+def momentum(start, nbr, W, F, G, v, m, rho, p, tau, mode, mu2, eta2, a):
+    """Pressure term of eq. (12) plus the viscous term (mode 0 none, 1 strain rate, 2 Morris)."""
+    n = v.shape[0]
+    prho2 = p / (rho * rho)
+    a[:] = 0.0
+    t00 = t01 = t10 = t11 = 0.0
+    for i in range(n):
+        pi, mi, ri = prho2[i], m[i], rho[i]
+        vxi, vyi = v[i, 0], v[i, 1]
+        if mode == 1:
+            t00, t01, t10, t11 = tau[i, 0, 0], tau[i, 0, 1], tau[i, 1, 0], tau[i, 1, 1]
+        ax = ay = 0.0
+        for pp in range(start[i], start[i + 1]):
+            j = nbr[pp]
+            gx, gy = G[0, pp], G[1, pp]
+            c = pi + prho2[j]
+            qx = -c * gx
+            qy = -c * gy
+            if mode == 1:
+                qx += (t00 + tau[j, 0, 0]) * gx + (t01 + tau[j, 0, 1]) * gy
+                qy += (t10 + tau[j, 1, 0]) * gx + (t11 + tau[j, 1, 1]) * gy
+            elif mode == 2 and F[pp] != 0.0:
+                # r² from the cached gradient: ∇W = dx F, so r² = |∇W|²/F².
+                f = F[pp]
+                r2 = (gx * gx + gy * gy) / (f * f)
+                fac = mu2 * r2 * f / (ri * rho[j] * (r2 + eta2))
+                qx += fac * (vxi - v[j, 0])
+                qy += fac * (vyi - v[j, 1])
+            mj = m[j]
+            ax += mj * qx
+            ay += mj * qy
+            a[j, 0] -= mi * qx
+            a[j, 1] -= mi * qy
+        a[i, 0] += ax
+        a[i, 1] += ay
+
+
+@_jit
+def xsph(start, nbr, W, v, m, rho, eps, u):
+    """Add -ε Σ_b (m_b/ρ_b) v_ab W_ab (eq. 20) to ``u``."""
+    n = v.shape[0]
+    V = eps * m / rho
+    for i in range(n):
+        Vi, vxi, vyi = V[i], v[i, 0], v[i, 1]
+        ax = ay = 0.0
+        for p in range(start[i], start[i + 1]):
+            j = nbr[p]
+            w = W[p]
+            tx = (vxi - v[j, 0]) * w
+            ty = (vyi - v[j, 1]) * w
+            Vj = V[j]
+            ax -= Vj * tx
+            ay -= Vj * ty
+            u[j, 0] += Vi * tx
+            u[j, 1] += Vi * ty
+        u[i, 0] += ax
+        u[i, 1] += ay
