@@ -73,8 +73,16 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def plugins_table() -> str:
-    """Every registry group with name, class and distribution."""
-    lines = []
+    """Every registry group with name, class, distribution and fast-path support.
+
+    ``fast: compiled`` runs in the compiled pair loops, ``fast: numpy`` takes
+    part in a fast-path run through its numpy methods, ``fast: no`` makes a
+    run fall back to the numpy path.
+    """
+    from . import fast
+
+    state = "installed" if fast.available() else "not installed: pip install 'pysph-lite[fast]'"
+    lines = [f"fast path (numba): {state}"]
     for group in registry.GROUPS:
         entries = registry.entries(group)
         lines.append(f"[{registry.PREFIX}{group}]")
@@ -82,8 +90,12 @@ def plugins_table() -> str:
             lines.append("  (none)")
         width = max((len(e.name) for e in entries), default=0)
         cwidth = max((len(e.value) for e in entries), default=0)
+        dwidth = max((len(e.distribution) for e in entries), default=0) + 2
         for e in entries:
-            lines.append(f"  {e.name:<{width}}  {e.value:<{cwidth}}  ({e.distribution})")
+            status = fast.describe(e.cls, group)
+            tail = "" if status == "-" else f"  fast: {status}"
+            lines.append(f"  {e.name:<{width}}  {e.value:<{cwidth}}  "
+                         f"{'(' + e.distribution + ')':<{dwidth}}{tail}")
     return "\n".join(lines)
 
 

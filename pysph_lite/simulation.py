@@ -36,7 +36,14 @@ from .kernels.base import Kernel
 from .neighbours import Box, NeighbourSearch
 from .pairs import Pairs, PairTopology
 from .particles import Particles
-from .validators import non_negative, one_of, optional_positive, positive, unit_interval
+from .validators import (
+    int_at_least,
+    non_negative,
+    one_of,
+    optional_positive,
+    positive,
+    unit_interval,
+)
 from .viscosity.base import ViscosityModel
 
 Observer = Callable[["Simulation"], Any]
@@ -128,6 +135,10 @@ class Simulation:
         ``"numpy"``, ``"numba"`` (the compiled fast path, :mod:`pysph_lite.fast`;
         an error if a component has none) or ``"auto"`` (numba when installed
         and every component supports it).
+    threads:
+        Threads for the fast path's 2-D passes. One is the default: on a
+        machine whose other cores are busy, more threads make a run slower
+        (see ``benchmarks/bench_threads.py``).
     """
 
     particles: Particles = attrs.field(validator=_instance_of(Particles, "a Particles set"))
@@ -152,6 +163,7 @@ class Simulation:
     density_band: tuple[float, float] | None = (0.5, 2.0)
     check_every: int = attrs.field(default=1)
     backend: str = attrs.field(default="auto", validator=one_of(("auto", "numpy", "numba")))
+    threads: int = attrs.field(default=1, validator=int_at_least(1))
 
     t: float = attrs.field(default=0.0, init=False)
     step_count: int = attrs.field(default=0, init=False)
@@ -220,7 +232,7 @@ class Simulation:
         if reason is None:
             from .fast.evaluator import FastEvaluator
 
-            return FastEvaluator(self)
+            return FastEvaluator(self, threads=self.threads)
         if self.backend == "numba":
             raise ConfigurationError(f"backend='numba' is not possible: {reason}")
         log.info("using the numpy path: %s", reason)

@@ -263,6 +263,9 @@ class ExtrapolatedWall(WallBoundary):
         Fit radius in units of the kernel support radius.
     """
 
+    #: Its fit and ghost sums have compiled versions (:mod:`pysph_lite.fast.walls`).
+    fast_native = True
+
     surface_points: np.ndarray = attrs.field(kw_only=True,
                                              converter=lambda a: np.asarray(a, dtype=float))
     order: int = attrs.field(default=2, kw_only=True, validator=one_of((1, 2)))

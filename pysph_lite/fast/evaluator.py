@@ -17,6 +17,8 @@ from ..errors import ConfigurationError
 from ..integrators.base import Rates
 from ..viscosity.builtin import MorrisViscosity, StrainRateViscosity
 from . import loops, loops2d
+from . import threads as threads_mod
+from .threads import chunk_bounds
 from .support import kernel_is_compiled
 
 if TYPE_CHECKING:
@@ -94,34 +96,44 @@ class CellListNeighbours:
 
 @attrs.define(eq=False)
 class FastEvaluator:
-    """Compiled right-hand side for a :class:`~pysph_lite.simulation.Simulation`."""
+    """Compiled right-hand side for a :class:`~pysph_lite.simulation.Simulation`.
+
+    ``threads > 1`` runs the 2-D passes on that many threads (numba's
+    threading layer); other dimensions run on one.
+    """
 
     sim: Simulation
+    threads: int = 1
     neighbours: CellListNeighbours = attrs.field(init=False)
     _W: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0))
     _F: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0))
     _G: np.ndarray = attrs.field(init=False, factory=lambda: np.empty((0, 0)))
+    _act: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.int32))
+    _end: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.int64))
+    _bounds: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros(2, np.int64))
     _ctx: Evaluation | None = attrs.field(default=None, init=False)
     _compiled: bool = attrs.field(default=False, init=False)
     _shape: Any = attrs.field(default=None, init=False)
     _loops: Any = attrs.field(default=None, init=False)
-    _act: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.int32))
-    _act_start: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.int64))
+    _parallel: bool = attrs.field(default=False, init=False)
     _W0: float = attrs.field(default=0.0, init=False)
     _no_tau: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros((1, 1, 1)))
-    _fluid: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, bool))
-    _virtual: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, bool))
+    _fluid: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.intp))
+    _virtual: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.intp))
 
     def __attrs_post_init__(self) -> None:
         sim = self.sim
         self.neighbours = CellListNeighbours(
             sim.kernel.radius(sim.h), sim.skin * sim.h, sim.box.lo.copy(), sim.box.length.copy())
         k = sim.kernel
+        d = sim.particles.dim
         self._compiled = kernel_is_compiled(type(k))
         self._shape = compiled_shape(type(k)) if self._compiled else None
-        self._loops = loops2d if k.dim == 2 else loops
+        self._loops = loops2d if d == 2 else loops
+        self._parallel = self.threads > 1 and d == 2
+        if self._parallel:
+            nb.set_num_threads(min(self.threads, nb.config.NUMBA_NUM_THREADS))
         self._W0 = float(k.W(0.0, sim.h))
-        d = sim.particles.dim
         self._no_tau = np.zeros((1, d, d))
         self._fluid = np.flatnonzero(sim.particles.fluid)
         self._virtual = np.flatnonzero(~sim.particles.fluid)
@@ -138,13 +150,24 @@ class FastEvaluator:
         if nb_.start is None or nb_.needs_rebuild(sim.particles.x):
             sim.wrap()
             nb_.build(sim.particles.x)
-            assert nb_.nbr is not None
+            assert nb_.nbr is not None and nb_.start is not None
             P = nb_.nbr.size
             self._W = np.empty(P)
             self._F = np.empty(P)
             self._G = np.empty((sim.particles.dim, P))
             self._act = np.empty(P, dtype=nb_.nbr.dtype)
-            self._act_start = np.empty(sim.particles.n + 1, dtype=np.int64)
+            self._end = np.empty(sim.particles.n, dtype=np.int64)
+            threads = self.threads if self._parallel else 1
+            self._bounds = chunk_bounds(nb_.start, threads)
+
+    def _run(self, name: str, args: tuple, out: np.ndarray) -> None:
+        """Run pass ``name`` adding into ``out`` (zeroed by the caller), serially or threaded."""
+        if self._parallel:
+            bufs = np.empty((self._bounds.size - 1, *out.shape))
+            getattr(threads_mod, name)(self._bounds, *args, bufs)
+            threads_mod.reduce_into(bufs, out)
+        else:
+            getattr(self._loops, name)(0, self.sim.particles.n, *args, out)
 
     def _kernel_values(self) -> np.ndarray:
         """Active pairs with W, F and ∇W; return Σ_b m_b W_ab (no self term)."""
@@ -152,23 +175,26 @@ class FastEvaluator:
         p = sim.particles
         h = sim.h
         k = sim.kernel
-        rho_sum = np.empty(p.n)
+        rho_sum = np.zeros(p.n)
         if self._compiled:
             s_w = k.sigma / h**k.dim
-            self._loops.geometry_density(
-                self._shape, p.x, nb_.start, nb_.nbr, nb_.box_len, 1.0 / h, s_w, s_w / h,
-                k.radius(h) ** 2, p.m, self._W, self._F, self._G, rho_sum, self._act_start,
-                self._act)
+            args = (p.x, nb_.start, nb_.nbr, nb_.box_len, 1.0 / h, s_w, s_w / h, k.radius(h) ** 2,
+                    p.m, self._W, self._F, self._G, self._act, self._end)
+            if self._parallel:
+                bufs = np.empty((self._bounds.size - 1, p.n))
+                threads_mod.geometry_density(self._shape, self._bounds, *args, bufs)
+                threads_mod.reduce_into(bufs, rho_sum)
+            else:
+                self._loops.geometry_density(self._shape, 0, p.n, *args, rho_sum)
         else:
-            # Kernel values by numpy on all candidates, then compacted like the compiled pass.
-            r = np.empty(self._W.size)
+            # Kernel values by numpy on all candidates, then kept like the compiled pass.
+            r = np.empty(nb_.nbr.size)
             loops.pair_distances(p.x, nb_.start, nb_.nbr, nb_.box_len, r)
             W, dWdr = k.evaluate(r, h)
-            self._W[:] = W
-            loops.geometry_numpy_kernel(p.x, nb_.start, nb_.nbr, nb_.box_len, r, self._W,
-                                        np.ascontiguousarray(dWdr), self._F, self._G,
-                                        self._act_start, self._act)
-            loops.mass_sum_W(self._act_start, self._act, p.m, self._W, rho_sum)
+            loops.geometry_numpy_kernel(p.x, nb_.start, nb_.nbr, nb_.box_len, r,
+                                        np.ascontiguousarray(W), np.ascontiguousarray(dWdr),
+                                        self._W, self._F, self._G, self._act, self._end)
+            loops.mass_sum_W(nb_.start, self._end, self._act, p.m, self._W, rho_sum)
         return rho_sum
 
     def accelerations(self) -> Rates:
@@ -176,7 +202,7 @@ class FastEvaluator:
         sim = self.sim
         p = sim.particles
         self._update_neighbours()
-        L = self._loops
+        start = self.neighbours.start
         ctx = Evaluation(p, None, sim.kernel, sim.h, sim.t, sim.body_force, sim.eos, sim.box,
                          sim.boundaries, fast=True)
         for bc in sim.boundaries:
@@ -184,14 +210,14 @@ class FastEvaluator:
         for bc in sim.boundaries:
             bc.set_velocity(ctx)
         rho_sum = self._kernel_values()
-        start, act, W, F, G_ = self._act_start, self._act, self._W, self._F, self._G
+        pair = (start, self._end, self._act)
         drhodt = None
         if isinstance(sim.density, ContinuityDensity):
-            drhodt = np.empty(p.n)
-            L.continuity(start, act, G_, p.v, p.m, drhodt)
-            drhodt[~p.fluid] = 0.0
+            drhodt = np.zeros(p.n)
+            self._run("continuity", (*pair, self._G, p.v, p.m), drhodt)
+            drhodt[self._virtual] = 0.0
         else:
-            p.rho[p.fluid] = (p.m * self._W0 + rho_sum)[p.fluid]
+            p.rho[self._fluid] = (p.m * self._W0 + rho_sum)[self._fluid]
         p.p[:] = sim.eos.pressure(p.rho)
         for bc in sim.boundaries:
             bc.set_pressure(ctx)
@@ -200,8 +226,8 @@ class FastEvaluator:
         tau = self._no_tau
         mode, mu2, eta2 = 0, 0.0, 0.0
         if isinstance(visc, StrainRateViscosity):
-            G = np.empty((p.n, d, d))
-            L.velocity_gradient(start, act, G_, p.v, p.m, p.rho, G)
+            G = np.zeros((p.n, d, d))
+            self._run("velocity_gradient", (*pair, self._G, p.v, p.m, p.rho), G)
             for bc in sim.boundaries:
                 bc.set_velocity_gradient(ctx, G)
             tau = np.empty_like(G)
@@ -209,8 +235,10 @@ class FastEvaluator:
             mode = 1
         elif isinstance(visc, MorrisViscosity):
             mode, mu2, eta2 = 2, 2.0 * visc.mu, (visc.eta * sim.h) ** 2
-        a = np.empty((p.n, d))
-        L.momentum(start, act, W, F, G_, p.v, p.m, p.rho, p.p, tau, mode, mu2, eta2, a)
+        a = np.zeros((p.n, d))
+        prho2 = p.p / (p.rho * p.rho)
+        self._run("momentum", (*pair, self._F, self._G, p.v, p.m, p.rho, prho2, tau, mode, mu2,
+                               eta2), a)
         a[self._fluid] += sim.body_force
         a[self._virtual] = 0.0
         self._ctx = ctx
@@ -220,7 +248,8 @@ class FastEvaluator:
         """Add the XSPH correction (eq. 20) to ``u`` (holding v), using the cached kernel values."""
         sim = self.sim
         p = sim.particles
-        self._loops.xsph(self._act_start, self._act, self._W, p.v, p.m, p.rho, sim.xsph, u)
+        self._run("xsph", (self.neighbours.start, self._end, self._act, self._W, p.v, p.m, p.rho,
+                           sim.xsph), u)
 
     @property
     def last_evaluation(self) -> Evaluation | None:

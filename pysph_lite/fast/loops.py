@@ -170,20 +170,19 @@ def max_displacement2(x, x_ref):
 
 # ---- kernel values and density -------------------------------------------------------
 @_jit
-def geometry_density(shape, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
-                     rho_sum, act_start, act):
-    """Active pairs (r < rc) with W, F = (dW/dr)/r and ∇W (d, P); Σ_b m_b W_ab (no self term).
+def geometry_density(shape, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
+                     act, end, rho_sum):
+    """Active pairs (r < rc) with W, F = (dW/dr)/r and ∇W (d, P); adds Σ_b m_b W_ab.
 
     ``shape(q) -> (f, f')`` is the kernel's compiled shape; ``s_w = σ/h^d``,
-    ``s_dw = σ/h^(d+1)``.
+    ``s_dw = σ/h^(d+1)``. Particle ``i``'s active partners go to
+    ``act[start[i]:end[i]]``, their kernel data to the same positions.
     """
-    n, d = x.shape
+    d = x.shape[1]
     dx = np.empty(d)
-    rho_sum[:] = 0.0
-    c = 0
-    for i in range(n):
+    for i in range(lo, hi):
         acc = 0.0
-        act_start[i] = c
+        c = start[i]
         for p in range(start[i], start[i + 1]):
             j = nbr[p]
             r2 = _separation(x, i, j, box_len, dx)
@@ -200,30 +199,29 @@ def geometry_density(shape, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W,
                 c += 1
                 acc += m[j] * w
                 rho_sum[j] += m[i] * w
+        end[i] = c
         rho_sum[i] += acc
-    act_start[n] = c
 
 
 @_jit
-def geometry_numpy_kernel(x, start, nbr, box_len, r, W, dWdr, F, G, act_start, act):
-    """Active-pair arrays from kernel values computed outside (``r`` holds the distances)."""
+def geometry_numpy_kernel(x, start, nbr, box_len, r, Wc, dWdr, W, F, G, act, end):
+    """Active pairs from kernel values computed outside (``Wc``, ``dWdr`` at distances ``r``)."""
     n, d = x.shape
     dx = np.empty(d)
-    c = 0
     for i in range(n):
-        act_start[i] = c
+        c = start[i]
         for p in range(start[i], start[i + 1]):
             j = nbr[p]
             _separation(x, i, j, box_len, dx)
-            if W[p] != 0.0 or dWdr[p] != 0.0:
+            if Wc[p] != 0.0 or dWdr[p] != 0.0:
                 ff = dWdr[p] / r[p] if r[p] > 0.0 else 0.0
-                W[c] = W[p]
+                W[c] = Wc[p]
                 F[c] = ff
                 for k in range(d):
                     G[k, c] = dx[k] * ff
                 act[c] = j
                 c += 1
-    act_start[n] = c
+        end[i] = c
 
 
 @_jit
@@ -237,28 +235,26 @@ def pair_distances(x, start, nbr, box_len, r_out):
 
 
 @_jit
-def mass_sum_W(start, nbr, m, W, rho_sum):
-    """Σ_b m_b W_ab from cached kernel values (without the self term)."""
+def mass_sum_W(start, end, act, m, W, rho_sum):
+    """Adds Σ_b m_b W_ab from cached kernel values (without the self term)."""
     n = start.shape[0] - 1
-    rho_sum[:] = 0.0
     for i in range(n):
         acc = 0.0
-        for p in range(start[i], start[i + 1]):
-            j = nbr[p]
+        for p in range(start[i], end[i]):
+            j = act[p]
             acc += m[j] * W[p]
             rho_sum[j] += m[i] * W[p]
         rho_sum[i] += acc
 
 
 @_jit
-def continuity(start, nbr, G, v, m, out):
-    """dρ_a/dt = Σ_b m_b v_ab · ∇_a W_ab (density/builtin.py)."""
-    n, d = v.shape
-    out[:] = 0.0
-    for i in range(n):
+def continuity(lo, hi, start, end, act, G, v, m, out):
+    """Adds dρ_a/dt = Σ_b m_b v_ab · ∇_a W_ab (density/builtin.py)."""
+    d = v.shape[1]
+    for i in range(lo, hi):
         acc = 0.0
-        for p in range(start[i], start[i + 1]):
-            j = nbr[p]
+        for p in range(start[i], end[i]):
+            j = act[p]
             s = 0.0
             for k in range(d):
                 s += (v[i, k] - v[j, k]) * G[k, p]
@@ -269,19 +265,17 @@ def continuity(start, nbr, G, v, m, out):
 
 # ---- viscosity and momentum ----------------------------------------------------------
 @_jit
-def velocity_gradient(start, nbr, G, v, m, rho, out):
-    """out[a, k, l] = Σ_b (m_b/ρ_b) (v_b - v_a)_l ∂_k W_ab (viscosity/builtin.py)."""
-    n, d = v.shape
-    V = m / rho
+def velocity_gradient(lo, hi, start, end, act, G, v, m, rho, out):
+    """Adds out[a, k, l] = Σ_b (m_b/ρ_b) (v_b - v_a)_l ∂_k W_ab (viscosity/builtin.py)."""
+    d = v.shape[1]
     acc = np.empty((d, d))
     u = np.empty(d)
-    out[:] = 0.0
-    for i in range(n):
-        Vi = V[i]
+    for i in range(lo, hi):
+        Vi = m[i] / rho[i]
         acc[:] = 0.0
-        for p in range(start[i], start[i + 1]):
-            j = nbr[p]
-            Vj = V[j]
+        for p in range(start[i], end[i]):
+            j = act[p]
+            Vj = m[j] / rho[j]
             for l_ in range(d):
                 u[l_] = v[j, l_] - v[i, l_]
             for k in range(d):
@@ -296,23 +290,21 @@ def velocity_gradient(start, nbr, G, v, m, rho, out):
 
 
 @_jit
-def momentum(start, nbr, W, F, G, v, m, rho, p, tau, mode, mu2, eta2, a):
-    """Pressure term of eq. (12) plus the viscous term.
+def momentum(lo, hi, start, end, act, F, G, v, m, rho, prho2, tau, mode, mu2, eta2, a):
+    """Adds the pressure term of eq. (12) plus the viscous term to ``a``.
 
-    ``mode`` 0: none; 1: strain rate with ``tau = μ ε/ρ²`` (N, d, d);
-    2: Morris et al. with ``mu2 = 2μ`` and ``eta2 = η²``.
+    ``prho2 = p/ρ²``; ``mode`` 0: none; 1: strain rate with ``tau = μ ε/ρ²``
+    (N, d, d); 2: Morris et al. with ``mu2 = 2μ`` and ``eta2 = η²``.
     """
-    n, d = v.shape
+    d = v.shape[1]
     q = np.empty(d)
     acc = np.empty(d)
-    prho2 = p / (rho * rho)
-    a[:] = 0.0
-    for i in range(n):
+    for i in range(lo, hi):
         pi = prho2[i]
         mi = m[i]
         acc[:] = 0.0
-        for pp in range(start[i], start[i + 1]):
-            j = nbr[pp]
+        for pp in range(start[i], end[i]):
+            j = act[pp]
             coef = pi + prho2[j]
             for k in range(d):
                 q[k] = -coef * G[k, pp]
@@ -340,18 +332,17 @@ def momentum(start, nbr, W, F, G, v, m, rho, p, tau, mode, mu2, eta2, a):
 
 
 @_jit
-def xsph(start, nbr, W, v, m, rho, eps, u):
-    """Add -ε Σ_b (m_b/ρ_b) v_ab W_ab (eq. 20) to ``u`` (which holds v)."""
-    n, d = v.shape
-    V = eps * m / rho
+def xsph(lo, hi, start, end, act, W, v, m, rho, eps, u):
+    """Adds -ε Σ_b (m_b/ρ_b) v_ab W_ab (eq. 20) to ``u``."""
+    d = v.shape[1]
     acc = np.empty(d)
-    for i in range(n):
-        Vi = V[i]
+    for i in range(lo, hi):
+        Vi = eps * m[i] / rho[i]
         acc[:] = 0.0
-        for p in range(start[i], start[i + 1]):
-            j = nbr[p]
+        for p in range(start[i], end[i]):
+            j = act[p]
             w = W[p]
-            Vj = V[j]
+            Vj = eps * m[j] / rho[j]
             for k in range(d):
                 t = (v[i, k] - v[j, k]) * w
                 acc[k] -= Vj * t

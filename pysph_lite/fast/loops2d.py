@@ -5,6 +5,12 @@ components: numba does not unroll loops over a run-time dimension, and the
 2-D channel and vortex cases are where speed matters most (this form runs
 the pair loops two to three times faster). Both modules are checked against
 the numpy path by the test suite.
+
+Every pass works on a range ``lo <= i < hi`` of particles and adds into the
+output arrays it is given, so that the same code runs serially (one range,
+the real outputs) or on several threads (one range and one private output
+buffer per thread, summed afterwards; see :mod:`pysph_lite.fast.threads`).
+The active partners of particle ``i`` are ``act[start[i]:end[i]]``.
 """
 
 from __future__ import annotations
@@ -18,17 +24,19 @@ _jit = nb.njit(cache=True, fastmath=FASTMATH, nogil=True)
 
 
 @_jit
-def geometry_density(shape, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
-                     rho_sum, act_start, act):
-    """Active pairs (r < rc) with W, F = (dW/dr)/r and ∇W; Σ_b m_b W_ab (no self term)."""
-    n = x.shape[0]
+def geometry_density(shape, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
+                     act, end, rho_sum):
+    """Active pairs (r < rc) of each row with W, F = (dW/dr)/r and ∇W.
+
+    Particle ``i``'s active partners go to ``act[start[i]:end[i]]``, with
+    their kernel data at the same positions. Adds Σ_b m_b W_ab (no self
+    term) to ``rho_sum``.
+    """
     L0, L1 = box_len[0], box_len[1]
-    rho_sum[:] = 0.0
-    c = 0
-    for i in range(n):
+    for i in range(lo, hi):
         xi, yi, mi = x[i, 0], x[i, 1], m[i]
         acc = 0.0
-        act_start[i] = c
+        c = start[i]
         for p in range(start[i], start[i + 1]):
             j = nbr[p]
             dx = xi - x[j, 0]
@@ -57,20 +65,18 @@ def geometry_density(shape, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W,
                 c += 1
                 acc += m[j] * w
                 rho_sum[j] += mi * w
+        end[i] = c
         rho_sum[i] += acc
-    act_start[n] = c
 
 
 @_jit
-def continuity(start, nbr, G, v, m, out):
-    """dρ_a/dt = Σ_b m_b v_ab · ∇_a W_ab."""
-    n = v.shape[0]
-    out[:] = 0.0
-    for i in range(n):
+def continuity(lo, hi, start, end, act, G, v, m, out):
+    """Adds dρ_a/dt = Σ_b m_b v_ab · ∇_a W_ab to ``out``."""
+    for i in range(lo, hi):
         acc = 0.0
         mi, vxi, vyi = m[i], v[i, 0], v[i, 1]
-        for p in range(start[i], start[i + 1]):
-            j = nbr[p]
+        for p in range(start[i], end[i]):
+            j = act[p]
             s = (vxi - v[j, 0]) * G[0, p] + (vyi - v[j, 1]) * G[1, p]
             acc += m[j] * s
             out[j] += mi * s
@@ -78,19 +84,16 @@ def continuity(start, nbr, G, v, m, out):
 
 
 @_jit
-def velocity_gradient(start, nbr, G, v, m, rho, out):
-    """out[a, k, l] = Σ_b (m_b/ρ_b) (v_b - v_a)_l ∂_k W_ab."""
-    n = v.shape[0]
-    V = m / rho
-    out[:] = 0.0
-    for i in range(n):
-        Vi, vxi, vyi = V[i], v[i, 0], v[i, 1]
+def velocity_gradient(lo, hi, start, end, act, G, v, m, rho, out):
+    """Adds out[a, k, l] = Σ_b (m_b/ρ_b) (v_b - v_a)_l ∂_k W_ab."""
+    for i in range(lo, hi):
+        Vi, vxi, vyi = m[i] / rho[i], v[i, 0], v[i, 1]
         a00 = a01 = a10 = a11 = 0.0
-        for p in range(start[i], start[i + 1]):
-            j = nbr[p]
+        for p in range(start[i], end[i]):
+            j = act[p]
             gx, gy = G[0, p], G[1, p]
             ux, uy = v[j, 0] - vxi, v[j, 1] - vyi
-            Vj = V[j]
+            Vj = m[j] / rho[j]
             a00 += Vj * (ux * gx)
             a01 += Vj * (uy * gx)
             a10 += Vj * (ux * gy)
@@ -106,20 +109,21 @@ def velocity_gradient(start, nbr, G, v, m, rho, out):
 
 
 @_jit
-def momentum(start, nbr, W, F, G, v, m, rho, p, tau, mode, mu2, eta2, a):
-    """Pressure term of eq. (12) plus the viscous term (mode 0 none, 1 strain rate, 2 Morris)."""
-    n = v.shape[0]
-    prho2 = p / (rho * rho)
-    a[:] = 0.0
+def momentum(lo, hi, start, end, act, F, G, v, m, rho, prho2, tau, mode, mu2, eta2, a):
+    """Adds the pressure term of eq. (12) plus the viscous term to ``a``.
+
+    ``prho2 = p/ρ²``; ``mode`` 0: no viscosity, 1: strain rate with
+    ``tau = μ ε/ρ²``, 2: Morris et al. with ``mu2 = 2μ``, ``eta2 = η²``.
+    """
     t00 = t01 = t10 = t11 = 0.0
-    for i in range(n):
+    for i in range(lo, hi):
         pi, mi, ri = prho2[i], m[i], rho[i]
         vxi, vyi = v[i, 0], v[i, 1]
         if mode == 1:
             t00, t01, t10, t11 = tau[i, 0, 0], tau[i, 0, 1], tau[i, 1, 0], tau[i, 1, 1]
         ax = ay = 0.0
-        for pp in range(start[i], start[i + 1]):
-            j = nbr[pp]
+        for pp in range(start[i], end[i]):
+            j = act[pp]
             gx, gy = G[0, pp], G[1, pp]
             c = pi + prho2[j]
             qx = -c * gx
@@ -144,19 +148,17 @@ def momentum(start, nbr, W, F, G, v, m, rho, p, tau, mode, mu2, eta2, a):
 
 
 @_jit
-def xsph(start, nbr, W, v, m, rho, eps, u):
-    """Add -ε Σ_b (m_b/ρ_b) v_ab W_ab (eq. 20) to ``u``."""
-    n = v.shape[0]
-    V = eps * m / rho
-    for i in range(n):
-        Vi, vxi, vyi = V[i], v[i, 0], v[i, 1]
+def xsph(lo, hi, start, end, act, W, v, m, rho, eps, u):
+    """Adds -ε Σ_b (m_b/ρ_b) v_ab W_ab (eq. 20) to ``u``."""
+    for i in range(lo, hi):
+        Vi, vxi, vyi = eps * m[i] / rho[i], v[i, 0], v[i, 1]
         ax = ay = 0.0
-        for p in range(start[i], start[i + 1]):
-            j = nbr[p]
+        for p in range(start[i], end[i]):
+            j = act[p]
             w = W[p]
             tx = (vxi - v[j, 0]) * w
             ty = (vyi - v[j, 1]) * w
-            Vj = V[j]
+            Vj = eps * m[j] / rho[j]
             ax -= Vj * tx
             ay -= Vj * ty
             u[j, 0] += Vi * tx
