@@ -8,12 +8,12 @@ import pytest
 
 pytest.importorskip("numba")
 
-from pysph_lite import ConfigurationError, Particles, Simulation, registry  # noqa: E402
-from pysph_lite.boundaries import AdamiWall, PeriodicBoundary  # noqa: E402
-from pysph_lite.cases.poiseuille import PoiseuilleCase  # noqa: E402
-from pysph_lite.density import DensityScheme, SummationDensity  # noqa: E402
-from pysph_lite.kernels import CubicSpline  # noqa: E402
-from pysph_lite.particles import lattice  # noqa: E402
+from pysph_lite import ConfigurationError, Particles, Simulation, registry
+from pysph_lite.boundaries import AdamiWall, PeriodicBoundary
+from pysph_lite.cases.poiseuille import PoiseuilleCase
+from pysph_lite.density import DensityScheme, SummationDensity
+from pysph_lite.kernels import CubicSpline
+from pysph_lite.particles import lattice
 
 # After 100 steps the two paths differ only by the order of summation and a
 # few fused multiply-adds: relative differences of order 1e-15 that this

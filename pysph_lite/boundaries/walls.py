@@ -309,13 +309,17 @@ class ExtrapolatedWall(WallBoundary):
         exps = self._exps
         nb = exps.shape[0]
         h_fit = r_fit / kernel.support
-        if ctx.fast and callable(getattr(type(kernel), "scalar", None)):
-            from ..fast.evaluator import compiled_shape
+        kid = None
+        if ctx.fast:
+            from ..fast.kernels import kernel_id
+
+            kid = kernel_id(type(kernel))
+        if kid is not None:
             from ..fast.walls import mls_fit
 
             s_w = kernel.sigma / h_fit**d
             weight, alpha, beta, x_wf, counts = mls_fit(
-                compiled_shape(type(kernel)), k, f, p.x, s, xw, ctx.box.length,
+                kid, k, f, p.x, s, xw, ctx.box.length,
                 h, h_fit, s_w, (kernel.support * h_fit) ** 2, exps)
             self._check_counts(counts, nb, r_fit)
         else:

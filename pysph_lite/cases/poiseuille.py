@@ -238,6 +238,9 @@ class PoiseuilleCase(Case):
             xsph=self.choice("xsph"),
             dt=self.dt,
             backend=self.backend,
+            # Particles move at most about one spacing per second here: a thin
+            # Verlet skin keeps the pair lists short and is rebuilt rarely.
+            skin=0.05,
         )
 
     # ---- measuring ------------------------------------------------------------------

@@ -6,10 +6,10 @@ implementation evaluates its right-hand side with compiled pair loops over a
 cell-list neighbour list; the numpy/scipy path stays and gives the same
 results to round-off. What has a fast path:
 
-* kernels: every kernel. One that defines a plain-Python ``scalar(q) ->
-  (f, df/dq)`` static method (math only, no numpy arrays) has it compiled into
-  the pair loops; any other kernel is evaluated by its numpy methods on the
-  per-pair distances, and the rest of the evaluation stays compiled;
+* kernels: every kernel. The built-in ones are compiled into the pair loops
+  (:mod:`pysph_lite.fast.kernels`); any other kernel is evaluated by its
+  numpy methods on the per-pair distances, and the rest of the evaluation
+  stays compiled;
 * equations of state and integrators: all (they act on whole arrays);
 * density: summation, continuity; viscosity: strain rate, Morris, none;
 * boundaries: periodic, fixed, Adami and extrapolated walls -- every boundary

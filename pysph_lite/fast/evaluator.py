@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import logging
 import math
 from typing import TYPE_CHECKING, Any
@@ -13,24 +12,17 @@ import numpy as np
 
 from ..context import Evaluation
 from ..density.builtin import ContinuityDensity
-from ..errors import ConfigurationError
 from ..integrators.base import Rates
 from ..viscosity.builtin import MorrisViscosity, StrainRateViscosity
 from . import loops, loops2d
 from . import threads as threads_mod
+from .kernels import kernel_id
 from .threads import chunk_bounds
-from .support import kernel_is_compiled
 
 if TYPE_CHECKING:
     from ..simulation import Simulation
 
 log = logging.getLogger(__name__)
-
-
-@functools.cache
-def compiled_shape(kernel_cls: type) -> Any:
-    """numba-compiled ``scalar(q) -> (f, f')`` of a kernel class (cached per class)."""
-    return nb.njit(cache=False)(kernel_cls.scalar)
 
 
 def _tree_half_list(x: np.ndarray, box_lo: np.ndarray, box_len: np.ndarray, radius: float
@@ -113,7 +105,7 @@ class FastEvaluator:
     _bounds: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros(2, np.int64))
     _ctx: Evaluation | None = attrs.field(default=None, init=False)
     _compiled: bool = attrs.field(default=False, init=False)
-    _shape: Any = attrs.field(default=None, init=False)
+    _kid: int = attrs.field(default=-1, init=False)
     _loops: Any = attrs.field(default=None, init=False)
     _parallel: bool = attrs.field(default=False, init=False)
     _W0: float = attrs.field(default=0.0, init=False)
@@ -127,8 +119,9 @@ class FastEvaluator:
             sim.kernel.radius(sim.h), sim.skin * sim.h, sim.box.lo.copy(), sim.box.length.copy())
         k = sim.kernel
         d = sim.particles.dim
-        self._compiled = kernel_is_compiled(type(k))
-        self._shape = compiled_shape(type(k)) if self._compiled else None
+        kid = kernel_id(type(k))
+        self._compiled = kid is not None
+        self._kid = -1 if kid is None else kid
         self._loops = loops2d if d == 2 else loops
         self._parallel = self.threads > 1 and d == 2
         if self._parallel:
@@ -138,7 +131,7 @@ class FastEvaluator:
         self._fluid = np.flatnonzero(sim.particles.fluid)
         self._virtual = np.flatnonzero(~sim.particles.fluid)
         if not self._compiled:
-            log.info("kernel %s has no scalar() shape: its values are computed by numpy",
+            log.info("kernel %s has no compiled shape: its values are computed by numpy",
                      type(k).__name__)
 
     def reset(self) -> None:
@@ -153,7 +146,9 @@ class FastEvaluator:
             assert nb_.nbr is not None and nb_.start is not None
             P = nb_.nbr.size
             self._W = np.empty(P)
-            self._F = np.empty(P)
+            # F = (dW/dr)/r per pair is needed by the Morris term only.
+            keep_F = isinstance(sim.viscosity, MorrisViscosity) or not self._compiled
+            self._F = np.empty(P if keep_F else 1)
             self._G = np.empty((sim.particles.dim, P))
             self._act = np.empty(P, dtype=nb_.nbr.dtype)
             self._end = np.empty(sim.particles.n, dtype=np.int64)
@@ -178,14 +173,15 @@ class FastEvaluator:
         rho_sum = np.zeros(p.n)
         if self._compiled:
             s_w = k.sigma / h**k.dim
+            keep_F = self._F.size == self._W.size
             args = (p.x, nb_.start, nb_.nbr, nb_.box_len, 1.0 / h, s_w, s_w / h, k.radius(h) ** 2,
-                    p.m, self._W, self._F, self._G, self._act, self._end)
+                    p.m, self._W, self._F, self._G, self._act, self._end, keep_F)
             if self._parallel:
                 bufs = np.empty((self._bounds.size - 1, p.n))
-                threads_mod.geometry_density(self._shape, self._bounds, *args, bufs)
+                threads_mod.geometry_density(self._kid, self._bounds, *args, bufs)
                 threads_mod.reduce_into(bufs, rho_sum)
             else:
-                self._loops.geometry_density(self._shape, 0, p.n, *args, rho_sum)
+                self._loops.geometry_density(self._kid, 0, p.n, *args, rho_sum)
         else:
             # Kernel values by numpy on all candidates, then kept like the compiled pass.
             r = np.empty(nb_.nbr.size)

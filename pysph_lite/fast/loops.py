@@ -19,6 +19,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .kernels import shape
+
 #: LLVM fast-math flags: fused multiply-add, reciprocal and approximate-function
 #: rewrites only (no assumption that values are finite, so NaN still propagates
 #: to the simulation's checks); results differ from the numpy path by round-off.
@@ -170,11 +172,11 @@ def max_displacement2(x, x_ref):
 
 # ---- kernel values and density -------------------------------------------------------
 @_jit
-def geometry_density(shape, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
-                     act, end, rho_sum):
+def geometry_density(kid, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
+                     act, end, keep_F, rho_sum):
     """Active pairs (r < rc) with W, F = (dW/dr)/r and ∇W (d, P); adds Σ_b m_b W_ab.
 
-    ``shape(q) -> (f, f')`` is the kernel's compiled shape; ``s_w = σ/h^d``,
+    ``kid`` selects the compiled kernel shape (:mod:`pysph_lite.fast.kernels`); ``s_w = σ/h^d``,
     ``s_dw = σ/h^(d+1)``. Particle ``i``'s active partners go to
     ``act[start[i]:end[i]]``, their kernel data to the same positions.
     """
@@ -188,11 +190,12 @@ def geometry_density(shape, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc
             r2 = _separation(x, i, j, box_len, dx)
             if r2 < rc2:
                 r = np.sqrt(r2)
-                f, df = shape(r * inv_h)
+                f, df = shape(kid, r * inv_h)
                 w = s_w * f
                 ff = s_dw * df / r if r > 0.0 else 0.0
                 W[c] = w
-                F[c] = ff
+                if keep_F:
+                    F[c] = ff
                 for k in range(d):
                     G[k, c] = dx[k] * ff
                 act[c] = j

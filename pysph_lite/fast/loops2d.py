@@ -18,19 +18,20 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .kernels import shape
 from .loops import FASTMATH
 
 _jit = nb.njit(cache=True, fastmath=FASTMATH, nogil=True)
 
 
 @_jit
-def geometry_density(shape, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
-                     act, end, rho_sum):
+def geometry_density(kid, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
+                     act, end, keep_F, rho_sum):
     """Active pairs (r < rc) of each row with W, F = (dW/dr)/r and ∇W.
 
     Particle ``i``'s active partners go to ``act[start[i]:end[i]]``, with
-    their kernel data at the same positions. Adds Σ_b m_b W_ab (no self
-    term) to ``rho_sum``.
+    their kernel data at the same positions (F only if ``keep_F``: the Morris
+    term alone needs it). Adds Σ_b m_b W_ab (no self term) to ``rho_sum``.
     """
     L0, L1 = box_len[0], box_len[1]
     for i in range(lo, hi):
@@ -54,11 +55,12 @@ def geometry_density(shape, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc
             r2 = dx * dx + dy * dy
             if r2 < rc2:
                 r = np.sqrt(r2)
-                f, df = shape(r * inv_h)
+                f, df = shape(kid, r * inv_h)
                 w = s_w * f
                 ff = s_dw * df / r if r > 0.0 else 0.0
                 W[c] = w
-                F[c] = ff
+                if keep_F:
+                    F[c] = ff
                 G[0, c] = dx * ff
                 G[1, c] = dy * ff
                 act[c] = j

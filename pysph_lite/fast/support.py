@@ -14,8 +14,10 @@ VISCOSITY = (MorrisViscosity, StrainRateViscosity)
 
 
 def kernel_is_compiled(kernel_cls: type) -> bool:
-    """True if the kernel class provides a compilable ``scalar(q)``."""
-    return callable(getattr(kernel_cls, "scalar", None))
+    """True if the kernel's shape is compiled into the pair loops (the built-ins)."""
+    from .kernels import kernel_id
+
+    return kernel_id(kernel_cls) is not None
 
 
 def fast_status(cls: type, group: str) -> str:

@@ -28,12 +28,12 @@ def chunk_bounds(start: np.ndarray, threads: int) -> np.ndarray:
 
 
 @_pjit
-def geometry_density(shape, bounds, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
-                     act, end, bufs):
+def geometry_density(kid, bounds, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
+                     act, end, keep_F, bufs):
     for t in nb.prange(bounds.size - 1):
         bufs[t, :] = 0.0
-        loops2d.geometry_density(shape, bounds[t], bounds[t + 1], x, start, nbr, box_len, inv_h,
-                                 s_w, s_dw, rc2, m, W, F, G, act, end, bufs[t])
+        loops2d.geometry_density(kid, bounds[t], bounds[t + 1], x, start, nbr, box_len, inv_h,
+                                 s_w, s_dw, rc2, m, W, F, G, act, end, keep_F, bufs[t])
 
 
 @_pjit

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .kernels import shape
+
 _jit = nb.njit(cache=True, fastmath=False, nogil=True)
 
 
@@ -77,7 +79,7 @@ def _cholesky_solve(A, B):
 
 
 @_jit
-def mls_fit(shape, k, f, x, s, xw, box_len, h, h_fit, s_w_fit, rc_fit2, exps):
+def mls_fit(kid, k, f, x, s, xw, box_len, h, h_fit, s_w_fit, rc_fit2, exps):
     """Weights of the constrained quadratic/linear fit for every (virtual, fluid) pair.
 
     Same quantities as the numpy path of ``ExtrapolatedWall.update``: per
@@ -110,7 +112,7 @@ def mls_fit(shape, k, f, x, s, xw, box_len, h, h_fit, s_w_fit, rc_fit2, exps):
             x_wf[p, c] = u
             r2 += t * t
         if r2 < rc_fit2:
-            fv, _ = shape(np.sqrt(r2) / h_fit)
+            fv, _ = shape(kid, np.sqrt(r2) / h_fit)
             weight[p] = s_w_fit * fv
         if weight[p] > 0.0:
             counts[w_] += 1

@@ -16,10 +16,10 @@ vectors and guards ``r -> 0`` (where the gradient of a smooth radial kernel
 is zero). Arrays of any shape are accepted for ``r``; ``dx`` has shape
 ``(..., d)``.
 
-A kernel may also define a static method ``scalar(q) -> (f(q), f'(q))``
-for one float ``q``, written in plain arithmetic (``max``, ``math``, no
-arrays): the compiled fast path (:mod:`pysph_lite.fast`) then fuses it into
-its pair loops. It must agree with :meth:`shape` and :meth:`dshape`.
+The built-in kernels also define a static method ``scalar(q) -> (f(q),
+f'(q))`` for one float in plain arithmetic, which the compiled fast path
+(:mod:`pysph_lite.fast.kernels`) fuses into its pair loops. Any other kernel
+takes part in a fast-path run through :meth:`shape_and_derivative`.
 
 ``consistency_order`` declares the highest moment order ``n`` for which the
 continuous moments ``M_1 .. M_n`` of eq. (14) vanish. A non-negative symmetric
