@@ -5,8 +5,9 @@ For each preset, backend and thread count, at 861, 3 444, 13 776, 55 104 and
 fluid particle-steps per second and peak memory per particle. Every
 configuration runs in a fresh process; memory is the peak resident set
 growth over the process's state after import and compilation, divided by
-the number of particles (fluid and virtual). Timings on a shared machine
-are noisy: compare rows of one run as ratios.
+the number of particles (fluid and virtual). The time per step is the best
+batch of ten steps. Timings on a shared machine are noisy: compare rows of
+one run as ratios.
 
     python benchmarks/bench_fast.py                       # everything (about 10 minutes)
     python benchmarks/bench_fast.py --levels 0 1 2 --backends numba --threads 1
@@ -59,17 +60,20 @@ def worker(preset: str, backend: str, threads: int, level: int, seconds: float) 
     steps = max(3, int(seconds / max(first, 1e-4)))
     best = float("inf")
     done = 0
+    total = 0.0
     while done < steps:
         batch = min(10, steps - done)
         t0 = time.perf_counter()
         for _ in range(batch):
             sim.step(dt)
-        best = min(best, (time.perf_counter() - t0) / batch)
+        el = time.perf_counter() - t0
+        total += el
+        best = min(best, el / batch)
         done += batch
     return {
         "preset": preset, "backend": sim.backend_in_use, "threads": threads,
         "n_fluid": n_fluid, "n_total": sim.particles.n, "steps": done,
-        "ms_per_step": 1e3 * best, "pps": n_fluid / best,
+        "ms_per_step": 1e3 * best, "pps": n_fluid / best, "mean_ms_per_step": 1e3 * total / done,
         "bytes_per_particle": (rss_bytes() - base) / sim.particles.n,
     }
 
