@@ -17,6 +17,10 @@ from .errors import ConfigurationError
 from .validators import non_negative, positive
 
 
+def _intp(a: np.ndarray | None) -> np.ndarray | None:
+    return None if a is None else np.ascontiguousarray(a, dtype=np.intp)
+
+
 @attrs.define
 class Box:
     """Periodic axes of the domain: ``length[a] > 0`` makes axis ``a`` periodic on
@@ -82,6 +86,23 @@ class NeighbourSearch:
     def reset(self) -> None:
         """Forget the candidate list (the next :meth:`needs_rebuild` says True)."""
         self._x_ref = None
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The list as arrays: pairs, shifts, reference positions (if any), build count."""
+        out: dict[str, np.ndarray] = {"builds": np.array(self.builds, dtype=np.int64)}
+        for key, val in (("i", self.i), ("j", self.j), ("shift", self.shift),
+                         ("x_ref", self._x_ref)):
+            if val is not None:
+                out[key] = val.copy()
+        return out
+
+    def load_state_dict(self, data: dict[str, np.ndarray]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        self.builds = int(data.get("builds", 0))
+        self.i = _intp(data.get("i"))
+        self.j = _intp(data.get("j"))
+        self.shift = None if data.get("shift") is None else np.array(data["shift"], dtype=float)
+        self._x_ref = None if data.get("x_ref") is None else np.array(data["x_ref"], dtype=float)
 
     def needs_rebuild(self, x: np.ndarray) -> bool:
         """True if no list exists or some particle moved more than ``skin / 2`` since the build."""
@@ -154,6 +175,27 @@ class CrossSearch:
     def reset(self) -> None:
         """Forget the candidate list."""
         self._q_ref = None
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The list as arrays (see :meth:`NeighbourSearch.state_dict`)."""
+        out: dict[str, np.ndarray] = {"builds": np.array(self.builds, dtype=np.int64)}
+        if self._q_ref is not None and self._s_ref is not None and self._pairs is not None:
+            out.update(q_ref=self._q_ref.copy(), s_ref=self._s_ref.copy(),
+                       q=self._pairs[0].copy(), s=self._pairs[1].copy())
+        return out
+
+    def load_state_dict(self, data: dict[str, np.ndarray]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        self.builds = int(data.get("builds", 0))
+        if "q_ref" in data:
+            self._q_ref = np.array(data["q_ref"], dtype=float)
+            self._s_ref = np.array(data["s_ref"], dtype=float)
+            q, s = _intp(data["q"]), _intp(data["s"])
+            assert q is not None and s is not None
+            self._pairs = (q, s)
+        else:
+            self._q_ref = self._s_ref = None
+            self._pairs = None
 
     def candidates(self, queries: np.ndarray, sources: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray]:

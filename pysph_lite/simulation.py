@@ -17,7 +17,9 @@ The drift velocity adds the XSPH correction (eq. 20) to the fluid velocity.
 
 from __future__ import annotations
 
+import logging
 import math
+import time
 import warnings
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
@@ -39,6 +41,8 @@ from .validators import non_negative, optional_positive, positive, unit_interval
 from .viscosity.base import ViscosityModel
 
 Observer = Callable[["Simulation"], Any]
+
+log = logging.getLogger(__name__)
 
 
 def _instance_of(cls: type, what: str, optional: bool = False):
@@ -122,6 +126,10 @@ class Simulation:
         Fluid densities outside ``[lo, hi] · ρ0`` stop the run (None: no check).
     check_every:
         Check the fields for NaN/Inf and the density band every this many steps.
+    bounds:
+        ``(lo, hi)``, each ``d`` numbers (m; ``±inf`` allowed): fluid particles
+        leaving ``lo <= x <= hi`` on a non-periodic axis stop the run (None: no
+        check). Periodic axes are ignored.
     """
 
     particles: Particles = attrs.field(validator=_instance_of(Particles, "a Particles set"))
@@ -145,6 +153,7 @@ class Simulation:
     skin: float = attrs.field(default=0.2, validator=non_negative)
     density_band: tuple[float, float] | None = (0.5, 2.0)
     check_every: int = attrs.field(default=1)
+    bounds: np.ndarray | None = attrs.field(default=None, kw_only=True)
 
     t: float = attrs.field(default=0.0, init=False)
     step_count: int = attrs.field(default=0, init=False)
@@ -154,6 +163,8 @@ class Simulation:
     _ctx: Evaluation | None = attrs.field(default=None, init=False, repr=False)
     _rates: Rates | None = attrs.field(default=None, init=False, repr=False)
     _topology: PairTopology | None = attrs.field(default=None, init=False, repr=False)
+    #: Positions of the latest force evaluation (a later wrap may have moved particles).
+    _ctx_x: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
 
     def __attrs_post_init__(self) -> None:
         d = self.particles.dim
@@ -179,6 +190,7 @@ class Simulation:
                 raise ConfigurationError(
                     f"Simulation.density_band must be (lo, hi) with 0 < lo < 1 < hi, got "
                     f"{self.density_band!r}")
+        self._check_bounds()
         self._check_duplicates()
         lo, length = np.zeros(d), np.zeros(d)
         for bc in self.boundaries:
@@ -191,14 +203,50 @@ class Simulation:
                     lo[a], length[a] = b.lo[a], b.length[a]
         self.box = Box(lo, length)
         self.neighbours = NeighbourSearch(self.kernel.radius(self.h), self.skin * self.h, self.box)
-        if self.dt is not None and not self.allow_unstable_dt:
+        reach = self.kernel.radius(self.h) + self.skin * self.h
+        for a in np.flatnonzero(self.box.periodic):
+            if reach >= 0.5 * self.box.length[a]:
+                raise ConfigurationError(
+                    f"the periodic length {self.box.length[a]:.6g} m on axis {a} must exceed "
+                    f"twice the interaction radius plus skin ({reach:.6g} m): lengthen the "
+                    "periodic box or lower h or skin")
+        if not isinstance(self.allow_unstable_dt, (bool, np.bool_)):
+            raise ConfigurationError(
+                f"Simulation.allow_unstable_dt must be True or False, got "
+                f"{self.allow_unstable_dt!r}")
+        if self.dt is not None:
             limits = self.stability_limits()
             if self.dt > limits["dt"] * (1 + 1e-12):
-                raise ConfigurationError(
-                    f"Simulation.dt = {self.dt!r} s exceeds the stability limit "
-                    f"{limits['dt']:.4g} s ({_describe(limits)}); lower it or pass "
-                    "allow_unstable_dt=True"
-                )
+                if not self.allow_unstable_dt:
+                    raise ConfigurationError(
+                        f"Simulation.dt = {self.dt!r} s exceeds the stability limit "
+                        f"{limits['dt']:.4g} s ({_describe(limits)}); lower it or pass "
+                        "allow_unstable_dt=True"
+                    )
+                log.warning("dt = %r s exceeds the stability limit %.4g s (%s); running anyway "
+                            "because allow_unstable_dt is set", self.dt, limits["dt"],
+                            _describe(limits))
+
+    def _check_bounds(self) -> None:
+        if self.bounds is None:
+            return
+        d = self.particles.dim
+        try:
+            b = np.array(self.bounds, dtype=float)
+        except (TypeError, ValueError):
+            b = np.empty(0)
+        if b.shape != (2, d) or np.isnan(b).any() or not np.all(b[0] < b[1]):
+            raise ConfigurationError(
+                f"Simulation.bounds must be (lo, hi), each {d} numbers (m, ±inf allowed) with "
+                f"lo < hi, got {self.bounds!r}")
+        self.bounds = b
+        fl = self.particles.fluid
+        x = self.particles.x
+        outside = np.flatnonzero(fl & np.any((x < b[0]) | (x > b[1]), axis=1))
+        if outside.size:
+            raise ConfigurationError(
+                f"fluid particle(s) {outside[:10].tolist()} start outside Simulation.bounds "
+                f"{b.tolist()} (e.g. x = {x[outside[0]].tolist()})")
 
     def _check_duplicates(self) -> None:
         from scipy.spatial import cKDTree
@@ -220,8 +268,14 @@ class Simulation:
             nb.build(p.x)
             assert nb.i is not None and nb.j is not None
             self._topology = PairTopology(nb.i, nb.j, p.n, p.m)
+        return self._geometry()
+
+    def _geometry(self) -> Pairs:
+        """Pair separations and kernel values at the current positions, on the current list."""
+        p = self.particles
+        nb = self.neighbours
         topo = self._topology
-        assert nb.shift is not None
+        assert topo is not None and nb.shift is not None
         d = p.dim
         dx = np.empty((d, topo.count))
         for a in range(d):
@@ -265,6 +319,7 @@ class Simulation:
         a[p.fluid] += self.body_force
         a[~p.fluid] = 0.0
         self._ctx = ctx
+        self._ctx_x = p.x.copy()
         self._rates = Rates(a, drhodt)
         return self._rates
 
@@ -309,15 +364,22 @@ class Simulation:
         return limits
 
     def run(self, t_end: float, *, output_times: Sequence[float] = (),
-            observers: Sequence[Observer] = (), progress: bool = False) -> None:
+            observers: Sequence[Observer] = (), progress: bool = False,
+            step_observers: Sequence[Observer] = ()) -> None:
         """Advance to ``t_end`` (s), calling every observer at each of ``output_times``.
 
         Steps are shortened so that every output time and ``t_end`` are hit
         exactly. Positions are wrapped into the periodic cell before each
         observer call and on return. The fields are checked every ``check_every`` steps; a
-        non-finite value or a density outside ``density_band`` raises
-        :class:`~pysph_lite.errors.SimulationDiverged` (observers have already
-        been called for every earlier output time).
+        non-finite value, a density outside ``density_band`` or a fluid particle
+        outside ``bounds`` raises :class:`~pysph_lite.errors.SimulationDiverged`
+        (observers have already been called for every earlier output time).
+
+        ``step_observers`` are called after every step (they decide themselves
+        whether to act, e.g. every N steps). For a step that ends on an output
+        time they are called after that time's observers (and after the final
+        wrap for the last step), so the state they see is always one from which
+        the same call continues exactly: what a checkpoint needs.
         """
         if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > self.t):
             raise ConfigurationError(
@@ -325,20 +387,34 @@ class Simulation:
         targets = sorted({float(t) for t in output_times if self.t < t <= t_end} | {t_end})
         outputs = {float(t) for t in output_times}
         bar = _progress(self.t, t_end) if progress else None
+        rate = (time.perf_counter(), self.step_count)
         try:
             for target in targets:
-                self._advance_to(target, bar)
+                stepped = self._advance_to(target, bar, step_observers, rate)
                 if target in outputs:
                     self.wrap()
                     for obs in observers:
                         obs(self)
-            self.wrap()
+                if target == t_end:
+                    self.wrap()
+                if stepped:
+                    for obs in step_observers:
+                        obs(self)
         finally:
             if bar is not None:
                 bar.close()
 
-    def _advance_to(self, target: float, bar: Any) -> None:
+    def _advance_to(self, target: float, bar: Any, step_observers: Sequence[Observer] = (),
+                    rate: tuple[float, int] = (0.0, 0)) -> bool:
+        """Step until ``t == target``; step observers see every step but the last.
+
+        Returns whether any step was taken.
+        """
+        stepped = False
         while self.t < target:
+            if stepped:
+                for obs in step_observers:
+                    obs(self)
             dt = self.dt if self.dt is not None else self.stability_limits()["dt"]
             remaining = target - self.t
             n = max(1, math.ceil(remaining / dt - 1e-9))
@@ -347,10 +423,16 @@ class Simulation:
             self.step_count += 1
             self.last_dt = dt
             self.t = target if n == 1 else self.t + dt
+            stepped = True
             if self.step_count % self.check_every == 0 or self.t == target:
                 self.check_state()
             if bar is not None:
+                elapsed = time.perf_counter() - rate[0]
+                if elapsed > 0:
+                    bar.set_postfix_str(f"{(self.step_count - rate[1]) / elapsed:.3g} steps/s",
+                                        refresh=False)
                 bar.update(dt)
+        return stepped
 
     def step(self, dt: float | None = None) -> None:
         """Take one step of ``dt`` (s; default: the stability limit)."""
@@ -378,6 +460,97 @@ class Simulation:
                 raise SimulationDiverged(
                     self.step_count, self.t, "rho", bad,
                     reason=f"left the band [{lo:.6g}, {hi:.6g}] kg/m³")
+        if self.bounds is not None:
+            for a in np.flatnonzero(~self.box.periodic):
+                lo, hi = self.bounds[0, a], self.bounds[1, a]
+                xa = p.x[:, a]
+                bad = np.flatnonzero(fl & ((xa < lo) | (xa > hi)))
+                if bad.size:
+                    raise SimulationDiverged(
+                        self.step_count, self.t, "x", bad,
+                        reason=f"left the domain {lo:.6g} <= x[{a}] <= {hi:.6g} m")
+
+    # ---- checkpointing ---------------------------------------------------------------
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """Everything that decides the rest of the trajectory, as named arrays (copies).
+
+        Particle arrays, ``t``, the step count, the integrator's cached
+        derivatives, the neighbour list (pairs, periodic shifts and reference
+        positions) and every boundary condition's state. Restoring it with
+        :meth:`load_state_dict` into a simulation built from the same
+        configuration continues the run bit for bit.
+        """
+        p = self.particles
+        out: dict[str, np.ndarray] = {
+            "t": np.array(self.t, dtype=np.float64),
+            "step_count": np.array(self.step_count, dtype=np.int64),
+            "last_dt": np.array(self.last_dt, dtype=np.float64),
+        }
+        for name in ("x", "v", "m", "rho", "p", "fluid"):
+            out[f"particles/{name}"] = np.array(getattr(p, name), copy=True)
+        if self._ctx is not None and self._ctx_x is not None:
+            # An integrator may form the drift velocity from the latest evaluation's
+            # geometry before its next evaluation (velocity Verlet): keep where it was.
+            out["evaluation/x"] = self._ctx_x.copy()
+            out["evaluation/t"] = np.array(self._ctx.t, dtype=np.float64)
+        for key, val in self.integrator.state_dict().items():
+            out[f"integrator/{key}"] = np.array(val, copy=True)
+        for key, val in self.neighbours.state_dict().items():
+            out[f"neighbours/{key}"] = np.array(val, copy=True)
+        for k, bc in enumerate(self.boundaries):
+            for key, val in bc.state_dict().items():
+                out[f"boundaries/{k}/{key}"] = np.array(val, copy=True)
+        return out
+
+    def load_state_dict(self, data: dict[str, np.ndarray]) -> None:
+        """Restore what :meth:`state_dict` returned (same particle count and kinds)."""
+        p = self.particles
+        try:
+            fluid = np.asarray(data["particles/fluid"])
+            for name in ("x", "v", "m", "rho", "p"):
+                arr = np.asarray(data[f"particles/{name}"])
+                if arr.shape != getattr(p, name).shape:
+                    raise ConfigurationError(
+                        f"saved particles.{name} has shape {arr.shape}, this simulation "
+                        f"{getattr(p, name).shape}: the state belongs to another configuration")
+            if fluid.shape != p.fluid.shape or not np.array_equal(fluid, p.fluid):
+                raise ConfigurationError(
+                    "the saved fluid mask differs from this simulation's: the state belongs to "
+                    "another configuration")
+            for name in ("x", "v", "m", "rho", "p"):
+                getattr(p, name)[...] = data[f"particles/{name}"]
+            self.t = float(data["t"])
+            self.step_count = int(data["step_count"])
+            self.last_dt = float(data["last_dt"])
+        except KeyError as exc:
+            raise ConfigurationError(f"the saved state lacks {exc.args[0]!r}") from None
+
+        def section(prefix: str) -> dict[str, np.ndarray]:
+            return {k[len(prefix):]: np.asarray(v) for k, v in data.items()
+                    if k.startswith(prefix)}
+
+        self.integrator.load_state_dict(section("integrator/"))
+        self.neighbours.load_state_dict(section("neighbours/"))
+        for k, bc in enumerate(self.boundaries):
+            bc.load_state_dict(section(f"boundaries/{k}/"))
+        nb = self.neighbours
+        self._topology = (None if nb.i is None or nb.j is None
+                          else PairTopology(nb.i, nb.j, p.n, p.m))
+        self._ctx = self._ctx_x = None
+        self._rates = None
+        if "evaluation/x" in data and self._topology is not None:
+            # Rebuild the latest evaluation's geometry and the boundaries' position-only
+            # precomputation at the positions it had, without touching any field.
+            x_now = p.x.copy()
+            p.x[...] = data["evaluation/x"]
+            ctx = Evaluation(p, self._geometry(), self.kernel, self.h,
+                             float(data["evaluation/t"]), self.body_force, self.eos, self.box,
+                             self.boundaries)
+            for bc in self.boundaries:
+                bc.update(ctx)
+            self._ctx_x = p.x.copy()
+            p.x[...] = x_now
+            self._ctx = ctx
 
     @property
     def last_evaluation(self) -> Evaluation | None:
@@ -396,5 +569,6 @@ def _progress(t0: float, t_end: float) -> Any:
         warnings.warn("tqdm is not installed; no progress bar", stacklevel=3)
         return None
     return tqdm(total=t_end - t0, unit="s", unit_scale=False, dynamic_ncols=True,
-                bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s [{elapsed}<{remaining}]",
+                bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s "
+                           "[{elapsed}<{remaining}{postfix}]",
                 leave=False)

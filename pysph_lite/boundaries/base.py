@@ -21,7 +21,8 @@ abstract) and then takes part in every step through hooks, called by the
 :meth:`box` declares periodic axes to the neighbour search, and
 :meth:`drift_velocity` the prescribed motion of owned particles. Every hook
 but :meth:`prepare` has a do-nothing default, so a subclass implements only
-what it changes.
+what it changes. :meth:`state_dict` / :meth:`load_state_dict` carry whatever
+it caches between steps through a checkpoint.
 """
 
 from __future__ import annotations
@@ -66,3 +67,15 @@ class BoundaryCondition(ABC):
     def drift_velocity(self, particles: Particles) -> tuple[np.ndarray, np.ndarray] | None:
         """``(indices, velocities)`` with which owned virtual particles move, or None."""
         return None
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """Arrays carried between steps that a restart must restore (default: none).
+
+        A boundary that caches anything across force evaluations (reference
+        densities, neighbour lists) returns it here, so that a resumed run
+        continues bit for bit.
+        """
+        return {}
+
+    def load_state_dict(self, data: dict[str, np.ndarray]) -> None:
+        """Restore what :meth:`state_dict` returned (called after :meth:`prepare`)."""

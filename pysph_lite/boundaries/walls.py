@@ -118,6 +118,13 @@ class FixedWall(WallBoundary):
         super().prepare(particles)
         self._rho = particles.rho[self.indices].copy()
 
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {} if self._rho is None else {"rho": self._rho.copy()}
+
+    def load_state_dict(self, data: dict[str, np.ndarray]) -> None:
+        if "rho" in data:
+            self._rho = np.array(data["rho"], dtype=float)
+
     def set_velocity(self, ctx: Evaluation) -> None:
         ctx.particles.v[self.indices] = self.velocity
 
@@ -285,6 +292,27 @@ class ExtrapolatedWall(WallBoundary):
         self._normal[deep] = self._offset[deep] / depth[deep, None]
         self._search = None
 
+    def state_dict(self) -> dict[str, np.ndarray]:
+        out: dict[str, np.ndarray] = {}
+        if self._offset is not None and self._normal is not None:
+            out.update(offset=self._offset.copy(), normal=self._normal.copy())
+        if self._search is not None:
+            out["search/radius"] = np.array(self._search.radius)
+            out["search/skin"] = np.array(self._search.skin)
+            out.update({f"search/{k}": v for k, v in self._search.state_dict().items()})
+        return out
+
+    def load_state_dict(self, data: dict[str, np.ndarray]) -> None:
+        if "offset" in data:
+            self._offset = np.array(data["offset"], dtype=float)
+            self._normal = np.array(data["normal"], dtype=float)
+        self._search = None
+        if "search/radius" in data:
+            # The box is the simulation's; it is attached at the next update.
+            self._search = CrossSearch(float(data["search/radius"]), float(data["search/skin"]))
+            self._search.load_state_dict({k[7:]: v for k, v in data.items()
+                                          if k.startswith("search/")})
+
     def update(self, ctx: Evaluation) -> None:
         assert self._offset is not None
         p, kernel, h = ctx.particles, ctx.kernel, ctx.h
@@ -292,6 +320,8 @@ class ExtrapolatedWall(WallBoundary):
         r_fit = self.radius * kernel.radius(h)
         if self._search is None:
             self._search = CrossSearch(r_fit, 0.1 * r_fit, ctx.box)
+        elif self._search.box is None:
+            self._search.box = ctx.box
         fluid_idx = np.flatnonzero(p.fluid)
         s = p.x[self.indices] + self._offset
         k, fl = self._search.candidates(s, p.x[fluid_idx])
