@@ -1,7 +1,11 @@
 """The ``pysph-lite`` command line.
 
-    pysph-lite run CASE [--preset P] [--t-end T] [--dt DT] [--out DIR] [--ny N] [--nx N]
-                        [--set KEY=VALUE ...] [--quiet]
+    pysph-lite run CASE|CONFIG.toml [--preset P] [--t-end T] [--dt DT] [--out DIR] [--ny N]
+                        [--nx N] [--set KEY=VALUE ...] [--quiet] [--allow-unstable-dt]
+                        [--snapshot-every N] [--snapshot-times T,...] [--fields F,...]
+                        [--formats npz,vtk] [--checkpoint-every N] [--checkpoint-interval S]
+    pysph-lite resume DIR [--quiet]
+    pysph-lite plot DIR [--field vx] [--time T] [--out FILE.png]
     pysph-lite plugins
 """
 
@@ -12,12 +16,16 @@ import ast
 import logging
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import attrs
 
-from . import registry
+from . import config, registry
+from .config import RunConfig
+from .driver import CONFIG_NAME
 from .errors import ConfigurationError, SimulationDiverged
+from .runner import error_table
 
 
 def _parse_value(text: str) -> Any:
@@ -27,48 +35,130 @@ def _parse_value(text: str) -> Any:
         return text
 
 
-def _case_from_args(args: argparse.Namespace):
-    cls = registry.get("cases", args.case)
-    fields = attrs.fields_dict(cls)
-    params: dict[str, Any] = {}
+def _is_config(target: str) -> bool:
+    return target.endswith(".toml") or Path(target).is_file()
+
+
+def _float_list(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ConfigurationError(f"expected comma-separated times in s, got {text!r}") from None
+
+
+def _names_list(text: str) -> list[str]:
+    return [v.strip() for v in text.split(",") if v.strip()]
+
+
+def config_from_args(args: argparse.Namespace) -> RunConfig:
+    """The run configuration: the TOML file or case named by ``args.target``, with the
+    command-line options applied on top."""
+    if _is_config(args.target):
+        cfg = config.load(args.target)
+    else:
+        registry.get("cases", args.target)
+        cfg = RunConfig(case=args.target)
+    params = dict(cfg.parameters)
     for item in args.set or []:
         if "=" not in item:
             raise ConfigurationError(f"--set expects KEY=VALUE, got {item!r}")
         key, value = item.split("=", 1)
         params[key.strip()] = _parse_value(value.strip())
-    for key in ("preset", "ny", "nx", "dt"):
+    for key in ("ny", "nx", "dt"):
         value = getattr(args, key)
         if value is not None:
             params[key] = value
-    unknown = sorted(set(params) - set(fields))
-    if unknown:
-        raise ConfigurationError(
-            f"case {args.case!r} has no parameter(s) {', '.join(unknown)}; "
-            f"its parameters are: {', '.join(fields)}"
-        )
-    return cls(**params)
+    changes: dict[str, Any] = {"parameters": params}
+    if args.preset is not None:
+        changes["preset"] = args.preset
+    if args.t_end is not None:
+        changes["t_end"] = args.t_end
+    if args.allow_unstable_dt:
+        changes["simulation"] = {**cfg.simulation, "allow_unstable_dt": True}
+    if args.no_plot:
+        changes["plot"] = False
+    snap: dict[str, Any] = {}
+    if args.snapshot_every is not None:
+        snap["every"] = args.snapshot_every
+    if args.snapshot_times is not None:
+        snap["times"] = _float_list(args.snapshot_times)
+    if args.fields is not None:
+        snap["fields"] = _names_list(args.fields)
+    if args.formats is not None:
+        snap["formats"] = _names_list(args.formats)
+    if snap:
+        base = cfg.snapshots.to_dict() if cfg.snapshots is not None else {}
+        changes["snapshots"] = config.SnapshotSpec.parse({**base, **snap})
+    ck: dict[str, Any] = {}
+    if args.checkpoint_every is not None:
+        ck["every_steps"] = args.checkpoint_every
+    if args.checkpoint_interval is not None:
+        ck["every_seconds"] = args.checkpoint_interval
+    if ck:
+        base = cfg.checkpoint.to_dict() if cfg.checkpoint is not None else {}
+        changes["checkpoint"] = config.CheckpointSpec.parse({**base, **ck})
+    return attrs.evolve(cfg, **changes)
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    from .runner import error_table, run_case
-
-    case = _case_from_args(args)
-    out = args.out or f"{args.case}-{case.preset}"
-    progress = not args.quiet and sys.stderr.isatty()
-    if not args.quiet:
-        print(f"pysph-lite: running {args.case} (preset {case.preset!r}) -> {out}/", flush=True)
-    try:
-        summary = run_case(case, t_end=args.t_end, out=out, progress=progress)
-    except SimulationDiverged as exc:
-        print(f"pysph-lite: the run diverged: {exc}", file=sys.stderr)
-        print(f"pysph-lite: results up to then are in {out}/", file=sys.stderr)
-        return 3
+def _report(summary: dict[str, Any], out: str) -> None:
     print(f"{summary['case']} / {summary['preset']}: {summary['n_fluid']} fluid + "
           f"{summary['n_wall']} virtual particles, {summary['steps']} steps "
           f"(dt = {summary['dt']:.4g} s), {summary['wall_time_s']:.2f} s wall time, "
           f"{summary['fluid_particle_steps_per_s']:.3g} fluid particle-steps/s")
     print(f"errors relative to the velocity scale:\n{error_table(summary)}")
     print(f"wrote {out}/summary.json, {out}/profiles.csv, {out}/{summary['case']}.png")
+    extra = [f"{out}/{CONFIG_NAME}"]
+    if summary.get("snapshots"):
+        extra.append(f"{summary['snapshots']} snapshots in {out}/snapshots/")
+    if summary.get("checkpoints") is not None:
+        extra.append(f"{out}/checkpoint.npz ({summary['checkpoints']} checkpoints, "
+                     f"{summary['checkpoint_time_s']:.2f} s)")
+    print("also " + ", ".join(extra))
+
+
+def _guarded(run: Any, out: str) -> int:
+    try:
+        summary = run()
+    except SimulationDiverged as exc:
+        print(f"pysph-lite: the run diverged: {exc}", file=sys.stderr)
+        if exc.snapshot:
+            print(f"pysph-lite: the state then is in {', '.join(exc.snapshot)}", file=sys.stderr)
+        print(f"pysph-lite: results up to then are in {out}/", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print(f"\npysph-lite: interrupted; results up to then are in {out}/ (continue with "
+              f"'pysph-lite resume {out}' if the run writes checkpoints)", file=sys.stderr)
+        return 130
+    _report(summary, out)
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .driver import execute
+
+    cfg = config_from_args(args)
+    case = cfg.make_case()
+    out = args.out or cfg.directory or f"{cfg.case}-{case.preset}"
+    progress = not args.quiet and sys.stderr.isatty()
+    if not args.quiet:
+        print(f"pysph-lite: running {cfg.case} (preset {case.preset!r}) -> {out}/", flush=True)
+    return _guarded(lambda: execute(cfg, out, progress=progress), out)
+
+
+def cmd_resume(args: argparse.Namespace) -> int:
+    from .driver import resume
+
+    progress = not args.quiet and sys.stderr.isatty()
+    if not args.quiet:
+        print(f"pysph-lite: resuming {args.directory}/", flush=True)
+    return _guarded(lambda: resume(args.directory, progress=progress), args.directory)
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from .plot import plot_snapshot
+
+    path = plot_snapshot(args.directory, field=args.field, time=args.time, out=args.out)
+    print(f"wrote {path}")
     return 0
 
 
@@ -98,7 +188,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run a case and write summary.json, profiles.csv, a plot")
-    run.add_argument("case", help="registered case name, e.g. poiseuille")
+    run.add_argument("target", metavar="CASE|CONFIG.toml",
+                     help="registered case name (e.g. poiseuille) or a configuration file")
     run.add_argument("--preset", help="named configuration of the case (e.g. seed, default)")
     run.add_argument("--t-end", type=float, default=None,
                      help="end time in s (default: the case's)")
@@ -109,7 +200,36 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", metavar="KEY=VALUE",
                      help="set any case parameter (repeatable)")
     run.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    run.add_argument("--allow-unstable-dt", action="store_true",
+                     help="accept a --dt above the stability limits (with a warning)")
+    run.add_argument("--no-plot", action="store_true", help="do not draw the case's figure")
+    snaps = run.add_argument_group("snapshots (ParaView .vtu/.pvd and numpy .npz)")
+    snaps.add_argument("--snapshot-every", type=int, metavar="N",
+                       help="write a snapshot every N steps")
+    snaps.add_argument("--snapshot-times", metavar="T,...",
+                       help="write snapshots at these times (s)")
+    snaps.add_argument("--fields", metavar="F,...", help="fields to write (v, rho, p, m)")
+    snaps.add_argument("--formats", metavar="npz,vtk", help="snapshot formats")
+    ckpts = run.add_argument_group("checkpoints (continue with 'pysph-lite resume DIR')")
+    ckpts.add_argument("--checkpoint-every", type=int, metavar="N",
+                       help="write a checkpoint every N steps")
+    ckpts.add_argument("--checkpoint-interval", type=float, metavar="S",
+                       help="write a checkpoint every S seconds of wall time")
     run.set_defaults(func=cmd_run)
+
+    res = sub.add_parser("resume", help="continue a run from the checkpoint in its directory")
+    res.add_argument("directory", metavar="DIR", help="output directory of the run")
+    res.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    res.set_defaults(func=cmd_resume)
+
+    plo = sub.add_parser("plot", help="draw the particles of a snapshot coloured by a field")
+    plo.add_argument("directory", metavar="DIR", help="output directory of a run")
+    plo.add_argument("--field", default="vx",
+                     help="v, vx, vy, vz, speed, rho, p or m (default: vx)")
+    plo.add_argument("--time", type=float, default=None,
+                     help="time in s (default: the last snapshot; the nearest one is drawn)")
+    plo.add_argument("--out", default=None, help="PNG file (default: DIR/plot-FIELD-tT.png)")
+    plo.set_defaults(func=cmd_plot)
 
     plug = sub.add_parser("plugins", help="list registered components by group")
     plug.set_defaults(func=cmd_plugins)

@@ -38,6 +38,9 @@ class SimulationDiverged(RuntimeError):
     indices:
         Indices of the offending particles (at most the first 20 are
         listed in the message, all are kept here).
+    snapshot:
+        Files of the last snapshot written for inspection (set by the run
+        driver; empty if none was written).
     """
 
     def __init__(self, step: int, time: float, quantity: str, indices: Sequence[int],
@@ -46,6 +49,7 @@ class SimulationDiverged(RuntimeError):
         self.time = float(time)
         self.quantity = quantity
         self.indices = np.asarray(indices, dtype=np.int64)
+        self.snapshot: tuple[str, ...] = ()
         shown = ", ".join(str(i) for i in self.indices[:20])
         more = "" if self.indices.size <= 20 else f" (+{self.indices.size - 20} more)"
         super().__init__(

@@ -26,7 +26,7 @@ from typing import Any
 from . import registry
 from .cases.base import Case
 from .errors import SimulationDiverged
-from .output import write_csv, write_json
+from .output import atomic_path, write_csv, write_json
 from .simulation import Simulation
 
 log = logging.getLogger(__name__)
@@ -136,7 +136,8 @@ def write_results(out_dir: Path, name: str, case: Case, summary: dict[str, Any],
         write_csv(out_dir / "profiles.csv", ["t", *cols], rows)
     if plot and records:
         try:
-            case.plot(records, out_dir / f"{name}.png")
+            with atomic_path(out_dir / f"{name}.png") as tmp:
+                case.plot(records, tmp)
         except ImportError as exc:
             if not (exc.name or "").startswith("matplotlib"):
                 raise

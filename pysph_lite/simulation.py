@@ -175,21 +175,30 @@ class Simulation:
             )
         if self.body_force is None:
             self.body_force = np.zeros(d)
-        self.body_force = np.asarray(self.body_force, dtype=float)
-        if self.body_force.shape != (d,) or not np.all(np.isfinite(self.body_force)):
+        try:
+            force = np.asarray(self.body_force, dtype=float)
+        except (TypeError, ValueError):
+            force = np.full(1, np.nan)
+        if force.shape != (d,) or not np.all(np.isfinite(force)):
             raise ConfigurationError(
                 f"Simulation.body_force must be {d} finite numbers (m/s²), got "
-                f"{np.asarray(self.body_force).tolist()}"
+                f"{self.body_force!r}"
             )
-        if not (isinstance(self.check_every, int) and self.check_every >= 1):
+        self.body_force = force
+        if not (isinstance(self.check_every, int) and not isinstance(self.check_every, bool)
+                and self.check_every >= 1):
             raise ConfigurationError(
                 f"Simulation.check_every must be an integer >= 1, got {self.check_every!r}")
         if self.density_band is not None:
-            lo, hi = self.density_band
-            if not 0 < lo < 1 < hi:
+            try:
+                lo, hi = (float(b) for b in self.density_band)
+            except (TypeError, ValueError):
+                lo = hi = math.nan
+            if not 0 < lo < 1 < hi < math.inf:
                 raise ConfigurationError(
                     f"Simulation.density_band must be (lo, hi) with 0 < lo < 1 < hi, got "
                     f"{self.density_band!r}")
+            self.density_band = (lo, hi)
         self._check_bounds()
         self._check_duplicates()
         lo, length = np.zeros(d), np.zeros(d)

@@ -80,3 +80,28 @@ def finite_vector(inst: Any, attr: Any, value: Any) -> None:
 
 def _is_real(value: Any) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+
+
+def registered(group: str, base: str | None = None):
+    """None, or the name of a component registered in ``group`` (optionally deriving from the
+    class named ``base``, looked up in the group's package)."""
+
+    def check(inst: Any, attr: Any, value: Any) -> None:
+        if value is None:
+            return
+        from . import registry
+
+        try:
+            cls = registry.get(group, value)
+        except ConfigurationError as exc:
+            raise ConfigurationError(f"{_name(inst, attr)}: {exc}") from None
+        if base is not None:
+            import importlib
+
+            want = getattr(importlib.import_module(f"pysph_lite.{group}"), base)
+            if not issubclass(cls, want):
+                raise ConfigurationError(
+                    f"{_name(inst, attr)} must name a {base}, got {value!r} "
+                    f"({cls.__name__})")
+
+    return check

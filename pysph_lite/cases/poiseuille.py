@@ -39,7 +39,14 @@ from ..boundaries.periodic import PeriodicBoundary
 from ..errors import ConfigurationError
 from ..particles import Particles
 from ..simulation import Simulation
-from ..validators import int_at_least, one_of, optional_positive, positive
+from ..validators import (
+    int_at_least,
+    one_of,
+    optional_positive,
+    positive,
+    registered,
+    unit_interval,
+)
 from .base import Case
 
 #: Times (s) of the paper's / Morris et al.'s profiles; 1 s is steady state.
@@ -135,17 +142,19 @@ class PoiseuilleCase(Case):
     rho0: float = attrs.field(default=1e3, validator=positive)
     nu: float = attrs.field(default=1e-6, validator=positive)
     F: float = attrs.field(default=2e-4, validator=positive)
-    kernel: str | None = None
+    kernel: str | None = attrs.field(default=None, validator=registered("kernels"))
     h_factor: float | None = attrs.field(default=None, validator=optional_positive)
-    density: str | None = None
-    eos: str | None = None
+    density: str | None = attrs.field(default=None, validator=registered("density"))
+    eos: str | None = attrs.field(default=None, validator=registered("eos"))
     c: float | None = attrs.field(default=None, validator=optional_positive)
-    viscosity: str | None = None
-    wall: str | None = None
+    viscosity: str | None = attrs.field(default=None, validator=registered("viscosity"))
+    wall: str | None = attrs.field(default=None,
+                                   validator=registered("boundaries", "WallBoundary"))
     placement: str | None = attrs.field(
         default=None, validator=attrs.validators.optional(one_of(("staggered", "on-wall"))))
-    xsph: float | None = None
-    integrator: str | None = None
+    xsph: float | None = attrs.field(
+        default=None, validator=attrs.validators.optional(unit_interval))
+    integrator: str | None = attrs.field(default=None, validator=registered("integrators"))
     layers: int | None = attrs.field(
         default=None, validator=attrs.validators.optional(int_at_least(1)))
     dt: float | None = attrs.field(default=None, validator=optional_positive)
@@ -234,6 +243,9 @@ class PoiseuilleCase(Case):
             body_force=np.array([self.F, 0.0]),
             xsph=self.choice("xsph"),
             dt=self.dt,
+            # Fluid crossing a plate (by more than half a spacing for rows on the plates)
+            # has left the channel; x is periodic.
+            bounds=([-math.inf, fluid_y[0] - 0.5 * d], [math.inf, fluid_y[-1] + 0.5 * d]),
         )
 
     # ---- measuring ------------------------------------------------------------------
