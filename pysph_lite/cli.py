@@ -106,7 +106,9 @@ def _report(summary: dict[str, Any], out: str) -> None:
           f"(dt = {summary['dt']:.4g} s), {summary['wall_time_s']:.2f} s wall time, "
           f"{summary['fluid_particle_steps_per_s']:.3g} fluid particle-steps/s")
     print(f"errors relative to the velocity scale:\n{error_table(summary)}")
-    print(f"wrote {out}/summary.json, {out}/profiles.csv, {out}/{summary['case']}.png")
+    figure = f", {out}/{summary['case']}.png" if (Path(out) / f"{summary['case']}.png").exists() \
+        else ""
+    print(f"wrote {out}/summary.json, {out}/profiles.csv{figure}")
     extra = [f"{out}/{CONFIG_NAME}"]
     if summary.get("snapshots"):
         extra.append(f"{summary['snapshots']} snapshots in {out}/snapshots/")

@@ -8,8 +8,29 @@ import numpy as np
 from .errors import ConfigurationError
 
 
-def _as_float_array(value: object) -> np.ndarray:
-    return np.array(value, dtype=float)
+def _as_float_array(value: object, name: str = "array") -> np.ndarray:
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigurationError(
+            f"Particles.{name} must be an array of numbers, got {value!r:.80}") from None
+    return arr
+
+
+def _floats(name: str):
+    return lambda value: _as_float_array(value, name)
+
+
+def _as_bool_array(value: object) -> np.ndarray:
+    try:
+        arr = np.array(value)
+    except (TypeError, ValueError):
+        arr = np.array(None)
+    if arr.dtype != bool and arr.size and not (np.issubdtype(arr.dtype, np.integer)
+                                               and np.all((arr == 0) | (arr == 1))):
+        raise ConfigurationError(
+            f"Particles.fluid must be an array of booleans (or 0/1), got {value!r:.80}")
+    return arr.astype(bool)
 
 
 @attrs.define(eq=False)
@@ -37,11 +58,11 @@ class Particles:
         Pressures, shape (N,), Pa; set at every evaluation by the EOS.
     """
 
-    x: np.ndarray = attrs.field(converter=_as_float_array)
-    v: np.ndarray = attrs.field(converter=_as_float_array)
-    m: np.ndarray = attrs.field(converter=_as_float_array)
-    rho: np.ndarray = attrs.field(converter=_as_float_array)
-    fluid: np.ndarray = attrs.field(converter=lambda a: np.array(a, dtype=bool))
+    x: np.ndarray = attrs.field(converter=_floats("x"))
+    v: np.ndarray = attrs.field(converter=_floats("v"))
+    m: np.ndarray = attrs.field(converter=_floats("m"))
+    rho: np.ndarray = attrs.field(converter=_floats("rho"))
+    fluid: np.ndarray = attrs.field(converter=_as_bool_array)
     p: np.ndarray = attrs.field(default=None)
 
     def __attrs_post_init__(self) -> None:
@@ -59,7 +80,7 @@ class Particles:
         if self.p is None:
             self.p = np.zeros(n)
         else:
-            self.p = _as_float_array(self.p)
+            self.p = _as_float_array(self.p, "p")
             if self.p.shape != (n,):
                 raise ConfigurationError(f"Particles.p must have shape {(n,)}, got {self.p.shape}")
         for name in ("x", "v"):

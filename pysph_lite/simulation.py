@@ -64,7 +64,11 @@ def _boundaries(value: Iterable[BoundaryCondition] | BoundaryCondition | None
         return ()
     if isinstance(value, BoundaryCondition):
         return (value,)
-    return tuple(value)
+    try:
+        return tuple(value)
+    except TypeError:
+        raise ConfigurationError(
+            f"Simulation.boundaries must be a list of BoundaryCondition, got {value!r}") from None
 
 
 def _check_boundaries(inst: Any, attr: Any, value: tuple) -> None:
@@ -199,7 +203,6 @@ class Simulation:
                     f"Simulation.density_band must be (lo, hi) with 0 < lo < 1 < hi, got "
                     f"{self.density_band!r}")
             self.density_band = (lo, hi)
-        self._check_bounds()
         self._check_duplicates()
         lo, length = np.zeros(d), np.zeros(d)
         for bc in self.boundaries:
@@ -211,6 +214,7 @@ class Simulation:
                         raise ConfigurationError(f"two periodic boundaries on axis {a}")
                     lo[a], length[a] = b.lo[a], b.length[a]
         self.box = Box(lo, length)
+        self._check_bounds()
         self.neighbours = NeighbourSearch(self.kernel.radius(self.h), self.skin * self.h, self.box)
         reach = self.kernel.radius(self.h) + self.skin * self.h
         for a in np.flatnonzero(self.box.periodic):
@@ -251,7 +255,8 @@ class Simulation:
         self.bounds = b
         fl = self.particles.fluid
         x = self.particles.x
-        outside = np.flatnonzero(fl & np.any((x < b[0]) | (x > b[1]), axis=1))
+        open_axes = ~self.box.periodic
+        outside = np.flatnonzero(fl & np.any(((x < b[0]) | (x > b[1])) & open_axes, axis=1))
         if outside.size:
             raise ConfigurationError(
                 f"fluid particle(s) {outside[:10].tolist()} start outside Simulation.bounds "

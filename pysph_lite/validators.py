@@ -48,14 +48,25 @@ def unit_interval(inst: Any, attr: Any, value: Any) -> None:
 def one_of(choices: Iterable[Any]):
     """Value must be one of ``choices``."""
     allowed = tuple(choices)
+    bools = any(isinstance(a, bool) for a in allowed)
 
     def check(inst: Any, attr: Any, value: Any) -> None:
-        if value not in allowed:
+        try:
+            ok = value in allowed and (bools or not isinstance(value, bool))
+        except TypeError:  # unhashable or incomparable
+            ok = False
+        if not ok:
             raise ConfigurationError(
                 f"{_name(inst, attr)} must be one of {allowed}, got {value!r}"
             )
 
     return check
+
+
+def boolean(inst: Any, attr: Any, value: Any) -> None:
+    """Value must be True or False."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ConfigurationError(f"{_name(inst, attr)} must be True or False, got {value!r}")
 
 
 def int_at_least(lo: int):

@@ -40,7 +40,25 @@ def _index_array(value: object) -> np.ndarray:
 
 
 def _vector(value: object) -> np.ndarray | None:
-    return None if value is None else np.asarray(value, dtype=float)
+    if value is None:
+        return None
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"a wall velocity must be d numbers (m/s), got {value!r:.80}"
+                                 ) from None
+
+
+def _points(value: object) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        arr = np.full(1, np.nan)
+    if arr.ndim != 2 or not np.all(np.isfinite(arr)):
+        raise ConfigurationError(
+            f"ExtrapolatedWall.surface_points must be an (M, d) array of finite numbers (m), "
+            f"got {value!r:.80}")
+    return arr
 
 
 @attrs.define(eq=False)
@@ -268,8 +286,7 @@ class ExtrapolatedWall(WallBoundary):
         Fit radius in units of the kernel support radius.
     """
 
-    surface_points: np.ndarray = attrs.field(kw_only=True,
-                                             converter=lambda a: np.asarray(a, dtype=float))
+    surface_points: np.ndarray = attrs.field(kw_only=True, converter=_points)
     order: int = attrs.field(default=2, kw_only=True, validator=one_of((1, 2)))
     radius: float = attrs.field(default=1.0, kw_only=True, validator=positive)
     _offset: np.ndarray | None = attrs.field(default=None, init=False, repr=False)

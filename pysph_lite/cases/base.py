@@ -39,7 +39,7 @@ class Case(ABC):
     #: Velocity scale (m/s) the errors are relative to, per instance (see :meth:`velocity_scale`).
 
     def __attrs_post_init__(self) -> None:
-        if self.preset not in self.presets:
+        if not isinstance(self.preset, str) or self.preset not in self.presets:
             raise ConfigurationError(
                 f"{type(self).__name__}: unknown preset {self.preset!r}; "
                 f"available: {', '.join(self.presets)}"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
+from ..validators import boolean
 from .base import Integrator, Rates, State, System
 
 
@@ -59,7 +60,7 @@ class LeapfrogDKD(_Cached):
     """
 
     order = 2
-    predict: bool = True
+    predict: bool = attrs.field(default=True, validator=boolean)
 
     def step(self, state: State, dt: float, system: System) -> None:
         if self._u is None or self._a is None:
