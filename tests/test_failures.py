@@ -64,10 +64,10 @@ def test_particle_leaving_the_domain():
 
 
 def test_bounds_are_checked():
-    with pytest.raises(sl.ConfigurationError, match="start outside Simulation.bounds"):
+    with pytest.raises(sl.ConfigurationError, match=r"start outside Simulation\.bounds"):
         box(bounds=([0.0, 0.06], [1.0, 1.0]), periodic=False)
     box(bounds=([0.06, 0.0], [1.0, 1.0]))  # x is periodic: its bounds are not used
-    with pytest.raises(sl.ConfigurationError, match="Simulation.bounds must be"):
+    with pytest.raises(sl.ConfigurationError, match=r"Simulation\.bounds must be"):
         box(bounds=([0.0], [1.0]))
     with pytest.raises(sl.ConfigurationError, match="lo < hi"):
         box(bounds=([1.0, 1.0], [0.0, 2.0]))
