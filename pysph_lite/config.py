@@ -60,7 +60,7 @@ import numpy as np
 
 from . import registry
 from .errors import ConfigurationError
-from .io import FIELDS, FORMATS, inside
+from .io import _SAFE_NAME, FIELDS, FORMATS, inside
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -199,7 +199,12 @@ class SnapshotSpec:
         if "directory" in data:
             kw["directory"] = _relative_path(f"{where} directory", data["directory"])
         if "prefix" in data:
-            kw["prefix"] = _plain_name(f"{where} prefix", data["prefix"])
+            prefix = data["prefix"]
+            if not isinstance(prefix, str) or not _SAFE_NAME.match(prefix):
+                raise ConfigurationError(
+                    f"{where} prefix must be a plain file name (letters, digits, '_', '-', "
+                    f"'.'), got {prefix!r}")
+            kw["prefix"] = prefix
         if "initial" in data:
             kw["initial"] = _bool(f"{where} initial", data["initial"])
         return cls(**kw)
