@@ -172,7 +172,7 @@ def test_a_bad_value_anywhere_raises_configuration_error(path, strategy, data, t
 @given(data=st.data())
 def test_an_unknown_key_anywhere_raises_configuration_error(level, data):
     key = data.draw(unknown_key(LEVELS[level]))
-    with pytest.raises(ConfigurationError, match="unknown key|no parameter"):
+    with pytest.raises(ConfigurationError, match=r"unknown key|no parameter"):
         config.RunConfig.parse(place(VALID, (*level, key), 1)).build()
 
 
