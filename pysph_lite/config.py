@@ -29,7 +29,7 @@ Simulation settings, and asks for snapshots and checkpoints::
     every = 50                   # steps
     times = [0.05]               # s
     fields = ["v", "rho", "p"]
-    formats = ["npz", "vtk"]
+    formats = ["npz", "vtk"]     # default: both if meshio is installed, else npz
 
     [checkpoint]
     every_steps = 200
@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import difflib
 import importlib.metadata as md
+import logging
 import math
 import sys
 from collections.abc import Iterable, Mapping
@@ -61,6 +62,8 @@ import numpy as np
 from . import registry
 from .errors import ConfigurationError
 from .io import _SAFE_NAME, FIELDS, FORMATS, inside
+
+log = logging.getLogger(__name__)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -166,6 +169,17 @@ def _relative_path(where: str, value: Any) -> str:
     return value
 
 
+def default_formats() -> tuple[str, ...]:
+    """``("npz", "vtk")`` if meshio is installed, else ``("npz",)`` (with a warning)."""
+    try:
+        import meshio  # noqa: F401
+    except ImportError:
+        log.warning("meshio is not installed: snapshots are written as .npz only "
+                    "(pip install 'pysph-lite[vtk]' for ParaView files)")
+        return ("npz",)
+    return ("npz", "vtk")
+
+
 @attrs.frozen
 class SnapshotSpec:
     """Snapshot settings (``[output.snapshots]``); see :class:`pysph_lite.io.SnapshotWriter`."""
@@ -173,7 +187,7 @@ class SnapshotSpec:
     every: int | None = None
     times: tuple[float, ...] = ()
     fields: tuple[str, ...] = ("v", "rho", "p")
-    formats: tuple[str, ...] = ("npz", "vtk")
+    formats: tuple[str, ...] = attrs.field(factory=lambda: default_formats())
     directory: str = "snapshots"
     prefix: str = "snap"
     initial: bool = True

@@ -172,3 +172,6 @@ def test_missing_vtk_library_is_named(tmp_path, monkeypatch):
     with pytest.raises(sl.ConfigurationError, match=r"pip install 'pysph-lite\[vtk\]'"):
         SnapshotWriter(tmp_path, formats=("vtk",))
     SnapshotWriter(tmp_path, formats=("npz",))  # numpy output needs nothing more
+    from pysph_lite.config import SnapshotSpec
+
+    assert SnapshotSpec().formats == ("npz",)  # the default falls back to numpy only
