@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import importlib.metadata as _md
 
-from . import registry
+from . import io, registry
 from .errors import ConfigurationError, PluginWarning, SimulationDiverged, UnknownComponentError
 from .particles import Particles
 from .registry import create, get
@@ -22,5 +22,5 @@ except _md.PackageNotFoundError:  # pragma: no cover
 
 __all__ = [
     "ConfigurationError", "Particles", "PluginWarning", "Simulation", "SimulationDiverged",
-    "UnknownComponentError", "__version__", "create", "get", "registry",
+    "UnknownComponentError", "__version__", "create", "get", "io", "registry",
 ]

@@ -246,6 +246,11 @@ def _run(cfg: RunConfig, out: Path, state: ckpt.Checkpoint | None, progress: boo
         if writer is not None and "snapshots" in state.observers:
             writer.load_state_dict(state.observers["snapshots"])
         recorder.summary["restarts"] = restarts
+        written_by = state.meta.get("pysph_lite_version")
+        if written_by != recorder.summary["pysph_lite_version"]:
+            log.warning("the checkpoint was written by pysph_lite %s, this is %s: the run "
+                        "continues, but need not match an uninterrupted run bit for bit",
+                        written_by, recorder.summary["pysph_lite_version"])
         log.info("resuming %s at step %d, t = %.6g s (restart %d)", out, sim.step_count, sim.t,
                  restarts)
     elif writer is not None:

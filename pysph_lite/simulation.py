@@ -234,7 +234,7 @@ class Simulation:
                     raise ConfigurationError(
                         f"Simulation.dt = {self.dt!r} s exceeds the stability limit "
                         f"{limits['dt']:.4g} s ({_describe(limits)}); lower it or pass "
-                        "allow_unstable_dt=True"
+                        "allow_unstable_dt=True (command line: --allow-unstable-dt)"
                     )
                 log.warning("dt = %r s exceeds the stability limit %.4g s (%s); running anyway "
                             "because allow_unstable_dt is set", self.dt, limits["dt"],

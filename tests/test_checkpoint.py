@@ -263,3 +263,15 @@ def test_sigkill_at_a_random_moment_then_resume(tmp_path):
     assert_same_run(ref, run)
     state = final_checkpoint(run)
     assert state.meta["restarts"] == 1, delay
+
+
+def test_interrupted_run_says_so(tmp_path):
+    def interrupt(sim):
+        if sim.step_count == 12:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        driver.execute(small_config(), tmp_path, step_observers=[interrupt])
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["steps"] == 12
+    assert driver.resume(tmp_path)["status"] == "completed"

@@ -5,11 +5,15 @@ from __future__ import annotations
 import copy
 import math
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pysph_lite import ConfigurationError, config, registry
+from pysph_lite import ConfigurationError, Particles, Simulation, config, registry
+from pysph_lite.boundaries import ExtrapolatedWall, FixedWall, PeriodicBoundary
+from pysph_lite.checkpoint import Checkpointer
+from pysph_lite.io import SnapshotWriter
 
 VALID = {
     "case": {"name": "poiseuille", "preset": "default", "parameters": {"ny": 11, "nx": 11}},
@@ -181,3 +185,79 @@ def test_an_unknown_key_anywhere_raises_configuration_error(level, data):
 def test_random_text_is_not_a_configuration(source):
     with pytest.raises(ConfigurationError):
         config.loads(source)
+
+
+# ---- the Python API: every public constructor refuses bad values the same way ---------
+def _particles(**change):
+    x = (np.stack(np.meshgrid(np.arange(4.0), np.arange(4.0)), -1).reshape(-1, 2) + 0.5) * 0.1
+    arrays = dict(x=x, v=np.zeros_like(x), m=np.full(16, 10.0), rho=np.full(16, 1e3),
+                  fluid=np.ones(16, bool))
+    arrays.update(change)
+    return Particles(**arrays)
+
+
+def _simulation(**change):
+    kw = dict(particles=_particles(), kernel=registry.create("kernels", "cubic_spline", dim=2),
+              h=0.13, eos=registry.create("eos", "linear", c=1.0),
+              density=registry.create("density", "summation"),
+              integrator=registry.create("integrators", "leapfrog"))
+    kw.update(change)
+    return Simulation(**kw)
+
+
+bad_array = st.one_of(text, st.just([[1.0, 2.0], [3.0]]), st.just({"a": 1}), st.integers(),
+                      st.just([[math.nan, 0.0]] * 16), st.just(np.zeros((0, 2))),
+                      st.just(np.zeros((16, 4))))
+API = [
+    (lambda v: _particles(x=v), bad_array),
+    (lambda v: _particles(v=v), bad_array),
+    (lambda v: _particles(m=v), st.one_of(bad_array, st.just(np.zeros(16)),
+                                          st.just(np.full(16, -1.0)))),
+    (lambda v: _particles(rho=v), st.one_of(bad_array, st.just(np.full(16, math.inf)))),
+    (lambda v: _particles(fluid=v), st.one_of(text, st.just([2] * 16), st.just([0.5] * 16),
+                                              st.just([False] * 16))),
+    (lambda v: _simulation(particles=_particles(x=np.zeros((16, 2)) + v)),  # duplicates
+     st.floats(-1.0, 1.0)),
+    (lambda v: _simulation(h=v), bad_positive),
+    (lambda v: _simulation(dt=v), st.one_of(bad_positive, st.floats(10.0, 1e9))),
+    (lambda v: _simulation(cfl=v), bad_positive),
+    (lambda v: _simulation(skin=v), st.one_of(st.floats(max_value=-1e-9), junk)),
+    (lambda v: _simulation(xsph=v), bad_unit),
+    (lambda v: _simulation(check_every=v), bad_int(1)),
+    (lambda v: _simulation(density_band=v), st.one_of(text, st.just((2.0, 3.0)), st.floats())),
+    (lambda v: _simulation(bounds=v), st.one_of(text, st.just(([0.2, 0.2], [1.0, 1.0])))),
+    (lambda v: _simulation(body_force=v), st.one_of(text, st.just([1.0, 2.0, 3.0]))),
+    (lambda v: _simulation(allow_unstable_dt=v), st.one_of(text, st.integers())),
+    (lambda v: _simulation(kernel=v), st.one_of(text, st.integers(),
+                                                st.just(registry.create("kernels",
+                                                                        "cubic_spline", dim=3)))),
+    (lambda v: _simulation(eos=v), st.one_of(text, st.integers())),
+    (lambda v: _simulation(boundaries=v), st.one_of(st.integers(), st.just([1, 2]))),
+    (lambda v: _simulation(boundaries=[PeriodicBoundary(0, 0.0, v)]),
+     st.floats(0.05, 0.35)),  # particles outside, or shorter than the interaction range
+    (lambda v: registry.create("kernels", "cubic_spline", dim=v),
+     st.one_of(st.sampled_from([0, 4, -1, True, "2"]), st.floats(2.5, 3.5))),
+    (lambda v: registry.create("eos", "tait", c=1.0, gamma=v), bad_positive),
+    (lambda v: registry.create("eos", "isothermal", c=v), bad_positive),
+    (lambda v: registry.create("viscosity", "morris", mu=1e-3, eta=v), bad_positive),
+    (lambda v: registry.create("viscosity", "strain_rate", mu=v), bad_positive),
+    (lambda v: registry.create("integrators", "leapfrog", predict=v), not_bool),
+    (lambda v: registry.create("boundaries", v), bad_name("boundaries")),
+    (lambda v: PeriodicBoundary(axis=v, lo=0.0, hi=1.0), bad_int(0)),
+    (lambda v: PeriodicBoundary(axis=0, lo=v, hi=1.0), st.one_of(st.floats(1.0), junk)),
+    (lambda v: FixedWall(indices=v), st.one_of(text, st.just([]), st.just([0.5]))),
+    (lambda v: FixedWall(indices=[0], velocity=v), st.one_of(text, st.just([[1.0], [2.0, 3.0]]))),
+    (lambda v: ExtrapolatedWall(indices=[0], surface_points=v),
+     st.one_of(text, st.just([math.nan, 1.0]), st.just([[math.inf, 0.0]]))),
+    (lambda v: SnapshotWriter("out", every=v), bad_int(1)),
+    (lambda v: Checkpointer("c.npz", every_seconds=v), bad_positive),
+]
+
+
+@pytest.mark.parametrize("index", range(len(API)))
+@settings(max_examples=10)
+@given(data=st.data())
+def test_public_constructors_raise_configuration_error(index, data):
+    build, values = API[index]
+    with pytest.raises(ConfigurationError):
+        build(data.draw(values))
