@@ -203,6 +203,11 @@ def _run(cfg: RunConfig, out: Path, state: ckpt.Checkpoint | None, progress: boo
     times = list(cfg.report_times) if cfg.report_times is not None else report_times(case, t_end)
     if state is None:
         text = cfgmod.dumps(cfgmod.resolve(cfg, case, sim, t_end=t_end, report_times=times))
+        recorded = cfg.versions.get("pysph-lite")
+        if recorded is not None and recorded != cfgmod.versions()["pysph-lite"]:
+            log.warning("the configuration was resolved by pysph_lite %s, this is %s: the run "
+                        "need not reproduce the original bit for bit", recorded,
+                        cfgmod.versions()["pysph-lite"])
         _forget_previous_run(out, cfg)
         atomic_write_text(out / CONFIG_NAME, text)
     else:

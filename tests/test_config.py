@@ -211,3 +211,10 @@ def test_example_configuration_in_the_docs_runs(tmp_path):
     cfg = config.loads(blocks[0])
     _case, sim = cfg.build()
     assert isinstance(sim, sl.Simulation)
+
+
+def test_a_configuration_from_another_version_is_run_with_a_warning(tmp_path, caplog):
+    path = write(tmp_path, BASE + '\n[output]\nplot = false\n\n[versions]\npysph-lite = "0.0.1"\n')
+    with caplog.at_level("WARNING"):
+        assert main(["run", str(path), "--out", str(tmp_path / "o"), "-q"]) == 0
+    assert "resolved by pysph_lite 0.0.1" in caplog.text
