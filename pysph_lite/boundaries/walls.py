@@ -40,7 +40,25 @@ def _index_array(value: object) -> np.ndarray:
 
 
 def _vector(value: object) -> np.ndarray | None:
-    return None if value is None else np.asarray(value, dtype=float)
+    if value is None:
+        return None
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"a wall velocity must be d numbers (m/s), got {value!r:.80}"
+                                 ) from None
+
+
+def _points(value: object) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        arr = np.full(1, np.nan)
+    if arr.ndim != 2 or not np.all(np.isfinite(arr)):
+        raise ConfigurationError(
+            f"ExtrapolatedWall.surface_points must be an (M, d) array of finite numbers (m), "
+            f"got {value!r:.80}")
+    return arr
 
 
 @attrs.define(eq=False)
@@ -117,6 +135,13 @@ class FixedWall(WallBoundary):
     def prepare(self, particles: Particles) -> None:
         super().prepare(particles)
         self._rho = particles.rho[self.indices].copy()
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {} if self._rho is None else {"rho": self._rho.copy()}
+
+    def load_state_dict(self, data: dict[str, np.ndarray]) -> None:
+        if "rho" in data:
+            self._rho = np.array(data["rho"], dtype=float)
 
     def set_velocity(self, ctx: Evaluation) -> None:
         ctx.particles.v[self.indices] = self.velocity
@@ -261,8 +286,7 @@ class ExtrapolatedWall(WallBoundary):
         Fit radius in units of the kernel support radius.
     """
 
-    surface_points: np.ndarray = attrs.field(kw_only=True,
-                                             converter=lambda a: np.asarray(a, dtype=float))
+    surface_points: np.ndarray = attrs.field(kw_only=True, converter=_points)
     order: int = attrs.field(default=2, kw_only=True, validator=one_of((1, 2)))
     radius: float = attrs.field(default=1.0, kw_only=True, validator=positive)
     _offset: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
@@ -285,6 +309,27 @@ class ExtrapolatedWall(WallBoundary):
         self._normal[deep] = self._offset[deep] / depth[deep, None]
         self._search = None
 
+    def state_dict(self) -> dict[str, np.ndarray]:
+        out: dict[str, np.ndarray] = {}
+        if self._offset is not None and self._normal is not None:
+            out.update(offset=self._offset.copy(), normal=self._normal.copy())
+        if self._search is not None:
+            out["search/radius"] = np.array(self._search.radius)
+            out["search/skin"] = np.array(self._search.skin)
+            out.update({f"search/{k}": v for k, v in self._search.state_dict().items()})
+        return out
+
+    def load_state_dict(self, data: dict[str, np.ndarray]) -> None:
+        if "offset" in data:
+            self._offset = np.array(data["offset"], dtype=float)
+            self._normal = np.array(data["normal"], dtype=float)
+        self._search = None
+        if "search/radius" in data:
+            # The box is the simulation's; it is attached at the next update.
+            self._search = CrossSearch(float(data["search/radius"]), float(data["search/skin"]))
+            self._search.load_state_dict({k[7:]: v for k, v in data.items()
+                                          if k.startswith("search/")})
+
     def update(self, ctx: Evaluation) -> None:
         assert self._offset is not None
         p, kernel, h = ctx.particles, ctx.kernel, ctx.h
@@ -292,6 +337,8 @@ class ExtrapolatedWall(WallBoundary):
         r_fit = self.radius * kernel.radius(h)
         if self._search is None:
             self._search = CrossSearch(r_fit, 0.1 * r_fit, ctx.box)
+        elif self._search.box is None:
+            self._search.box = ctx.box
         fluid_idx = np.flatnonzero(p.fluid)
         s = p.x[self.indices] + self._offset
         k, fl = self._search.candidates(s, p.x[fluid_idx])
