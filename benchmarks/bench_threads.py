@@ -2,7 +2,8 @@
 
 Each measurement runs in a fresh process (NUMBA_NUM_THREADS set) and
 reports the mean time per step; "busy" means another process spins on a
-core for the whole measurement, as on a shared machine. Prints ms per step and the ratio two threads / one thread:
+core for the whole measurement, as on a shared machine. Prints ms per
+step and the ratio two threads / one thread:
 a ratio above 1 means the second thread made the run slower.
 
     python benchmarks/bench_threads.py [--levels 2 3] [--preset seed]

@@ -31,14 +31,13 @@ PYSPH_DRIVER = textwrap.dedent("""
     import numpy as np
     import pysph.examples.poiseuille as ex
 
-    rows = int(sys.argv[1])
-    out = sys.argv[2]
+    rows, out, tf = int(sys.argv[1]), sys.argv[2], sys.argv[3]
     ex.dx = 1.0 / rows
     ex.ghost_extent = 5 * ex.dx
     ex.h0 = ex.hdx * ex.dx
     app = ex.PoiseuilleFlow(fname="poiseuille")
     t0 = time.perf_counter()
-    app.run(["-d", out, "--tf", "100", "--pfreq", "1000000000", "--disable-output"])
+    app.run(["-d", out, "--tf", tf, "--pfreq", "1000000000", "--disable-output"])
     wall = time.perf_counter() - t0
     fluid = app.particles[0]
     steps = app.solver.count
@@ -72,9 +71,14 @@ def run_pysph(python: str, rows: int) -> dict | None:
     with tempfile.TemporaryDirectory() as tmp:
         driver = Path(tmp) / "drive_pysph.py"
         driver.write_text(PYSPH_DRIVER)
-        proc = subprocess.run([python, str(driver), str(rows), str(Path(tmp) / "out")],
-                              capture_output=True, text=True, check=False,
-                              env=dict(os.environ, OMP_NUM_THREADS="1"))
+        env = dict(os.environ, OMP_NUM_THREADS="1")
+        # A short run first, so that PySPH's one-off compilation of the equations
+        # is not counted; then the run to steady state.
+        for tf in ("0.1", "100"):
+            proc = subprocess.run([python, str(driver), str(rows), str(Path(tmp) / "out"), tf],
+                                  capture_output=True, text=True, check=False, env=env)
+            if proc.returncode != 0:
+                break
     if proc.returncode != 0:
         print(proc.stderr[-3000:], file=sys.stderr)
         return None

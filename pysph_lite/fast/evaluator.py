@@ -55,6 +55,25 @@ class CellListNeighbours:
         """Forget the list."""
         self._x_ref = None
 
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The list as arrays (CSR rows, reference positions, build count)."""
+        out: dict[str, np.ndarray] = {"builds": np.array(self.builds, dtype=np.int64)}
+        if self.start is not None and self.nbr is not None:
+            # Kept after a reset too: the latest evaluation's kernel data come from it.
+            out.update(start=self.start.copy(), nbr=self.nbr.copy())
+        if self._x_ref is not None:
+            out["x_ref"] = self._x_ref.copy()
+        return out
+
+    def load_state_dict(self, data: dict[str, np.ndarray]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        self.builds = int(data.get("builds", 0))
+        self.start = self.nbr = None
+        if "start" in data:
+            self.start = np.array(data["start"], dtype=np.int64)
+            self.nbr = np.array(data["nbr"], dtype=np.int32)
+        self._x_ref = np.array(data["x_ref"], dtype=float) if "x_ref" in data else None
+
     def needs_rebuild(self, x: np.ndarray) -> bool:
         """True if no list exists or a particle moved more than skin/2 since the build."""
         if self._x_ref is None or self._x_ref.shape != x.shape:
@@ -138,22 +157,52 @@ class FastEvaluator:
         """Forget the neighbour list."""
         self.neighbours.reset()
 
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The neighbour list, for a checkpoint."""
+        return self.neighbours.state_dict()
+
+    def load_state_dict(self, data: dict[str, np.ndarray]) -> None:
+        """Restore the neighbour list and size the per-pair caches for it."""
+        self.neighbours.load_state_dict(data)
+        if self.neighbours.start is not None:
+            self._allocate()
+
+    def restore_evaluation(self, t: float) -> Evaluation:
+        """Kernel caches and boundary precomputation at the current positions, no field changed.
+
+        Used after a restart to rebuild what the latest evaluation left
+        behind (XSPH reads its kernel values).
+        """
+        sim = self.sim
+        self._kernel_values()
+        ctx = Evaluation(sim.particles, None, sim.kernel, sim.h, t, sim.body_force, sim.eos,
+                         sim.box, sim.boundaries, fast=True)
+        for bc in sim.boundaries:
+            bc.update(ctx)
+        self._ctx = ctx
+        return ctx
+
     def _update_neighbours(self) -> None:
         sim, nb_ = self.sim, self.neighbours
         if nb_.start is None or nb_.needs_rebuild(sim.particles.x):
             sim.wrap()
             nb_.build(sim.particles.x)
-            assert nb_.nbr is not None and nb_.start is not None
-            P = nb_.nbr.size
-            self._W = np.empty(P)
-            # F = (dW/dr)/r per pair is needed by the Morris term only.
-            keep_F = isinstance(sim.viscosity, MorrisViscosity) or not self._compiled
-            self._F = np.empty(P if keep_F else 1)
-            self._G = np.empty((sim.particles.dim, P))
-            self._act = np.empty(P, dtype=nb_.nbr.dtype)
-            self._end = np.empty(sim.particles.n, dtype=np.int64)
-            threads = self.threads if self._parallel else 1
-            self._bounds = chunk_bounds(nb_.start, threads)
+            self._allocate()
+
+    def _allocate(self) -> None:
+        """Per-pair caches sized for the current candidate list."""
+        sim, nb_ = self.sim, self.neighbours
+        assert nb_.nbr is not None and nb_.start is not None
+        P = nb_.nbr.size
+        self._W = np.empty(P)
+        # F = (dW/dr)/r per pair is needed by the Morris term only.
+        keep_F = isinstance(sim.viscosity, MorrisViscosity) or not self._compiled
+        self._F = np.empty(P if keep_F else 1)
+        self._G = np.empty((sim.particles.dim, P))
+        self._act = np.empty(P, dtype=nb_.nbr.dtype)
+        self._end = np.empty(sim.particles.n, dtype=np.int64)
+        threads = self.threads if self._parallel else 1
+        self._bounds = chunk_bounds(nb_.start, threads)
 
     def _run(self, name: str, args: tuple, out: np.ndarray) -> None:
         """Run pass ``name`` adding into ``out`` (zeroed by the caller), serially or threaded."""
