@@ -98,6 +98,7 @@ def mls_fit(kid, k, f, x, s, xw, box_len, h, h_fit, s_w_fit, rc_fit2, exps):
     phi = np.empty((P, nb_))
     q = np.empty(d)
     # per-pair geometry, weights and basis
+    inv_h = 1.0 / h
     for p in range(P):
         w_ = k[p]
         r2 = 0.0
@@ -106,9 +107,15 @@ def mls_fit(kid, k, f, x, s, xw, box_len, h, h_fit, s_w_fit, rc_fit2, exps):
             u = xw[w_, c] - x[f[p], c]
             L = box_len[c]
             if L > 0.0:
-                t -= L * np.round(t / L)
-                u -= L * np.round(u / L)
-            q[c] = t / h
+                if t > 0.5 * L:
+                    t -= L
+                elif t < -0.5 * L:
+                    t += L
+                if u > 0.5 * L:
+                    u -= L
+                elif u < -0.5 * L:
+                    u += L
+            q[c] = t * inv_h
             x_wf[p, c] = u
             r2 += t * t
         if r2 < rc_fit2:
@@ -130,9 +137,15 @@ def mls_fit(kid, k, f, x, s, xw, box_len, h, h_fit, s_w_fit, rc_fit2, exps):
         A[:] = 0.0
         for p in range(a, b):
             wt = weight[p]
+            if wt == 0.0:
+                continue
             for r in range(nb_):
-                for c in range(nb_):
-                    A[r, c] += wt * phi[p, r] * phi[p, c]
+                wr = wt * phi[p, r]
+                for c in range(r, nb_):
+                    A[r, c] += wr * phi[p, c]
+        for r in range(nb_):
+            for c in range(r):
+                A[r, c] = A[c, r]
         for c in range(d):
             q[c] = (xw[w_, c] - s[w_, c]) / h
         _basis(q, exps, rhs[:, 0])
