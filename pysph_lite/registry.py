@@ -1,7 +1,8 @@
 """The component registry, fed by Python entry points.
 
 Every pluggable component -- kernels, equations of state, density schemes,
-viscosity models, boundary conditions, integrators and cases -- is found
+viscosity models, boundary conditions, integrators, cases and kernel
+corrections -- is found
 through an entry-point group ``pysph_lite.<group>``. The built-ins register
 through pysph_lite's own ``pyproject.toml``, exactly as a third-party plugin
 does through its own, so there is one path for both.
@@ -47,6 +48,7 @@ def _base_classes() -> dict[str, type]:
     # Imported lazily: the component packages import this module.
     from .boundaries.base import BoundaryCondition
     from .cases.base import Case
+    from .corrections.base import KernelCorrection
     from .density.base import DensityScheme
     from .eos.base import EquationOfState
     from .integrators.base import Integrator
@@ -61,12 +63,14 @@ def _base_classes() -> dict[str, type]:
         "boundaries": BoundaryCondition,
         "integrators": Integrator,
         "cases": Case,
+        "corrections": KernelCorrection,
     }
 
 
 #: The groups, in the order ``pysph-lite plugins`` prints them.
 GROUPS: tuple[str, ...] = (
     "kernels", "eos", "density", "viscosity", "boundaries", "integrators", "cases",
+    "corrections",
 )
 
 

@@ -1,4 +1,5 @@
-"""Integrators: observed order of accuracy, and leapfrog's bounded energy error."""
+"""Integrators: the conformance kit's contract (order, evaluations, restarts), and the
+symplectic schemes' bounded energy error."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import pytest
 
 from pysph_lite import registry
 from pysph_lite.integrators import Rates
+from pysph_lite.testing import INTEGRATOR_CHECKS, check_integrator
 
 
 class Oscillator:
@@ -32,25 +34,13 @@ class Oscillator:
         return math.exp(-g * t / 2) * (math.cos(wd * t) + g / (2 * wd) * math.sin(wd * t))
 
 
-def final_error(name, dt, gamma, T=5.0):
-    sys_ = Oscillator(gamma=gamma)
-    integ = registry.create("integrators", name)
-    n = round(T / dt)
-    for _ in range(n):
-        integ.step(sys_, dt, sys_)
-    return abs(sys_.x[0, 0] - sys_.exact(n * dt))
-
-
 @pytest.mark.parametrize("name", registry.names("integrators"))
-@pytest.mark.parametrize("gamma", [0.0, 0.3])
-def test_observed_order(name, gamma):
-    # Halving dt three times: the error ratio tends to 2^order. The observed
-    # order must reach the declared one within 0.2 (asymptotic regime at
-    # ω dt <= 0.05).
-    cls = registry.get("integrators", name)
-    errs = [final_error(name, dt, gamma) for dt in (0.05, 0.025, 0.0125)]
-    orders = [math.log2(errs[k] / errs[k + 1]) for k in range(2)]
-    assert orders[-1] > cls.order - 0.2, (name, errs, orders)
+@pytest.mark.parametrize("check", INTEGRATOR_CHECKS)
+def test_integrator_contract(name, check):
+    # Order in x, v and ρ on a multi-particle 2-D system, evaluations per step,
+    # ρ untouched without a density rate, exact restarts
+    # (pysph_lite.testing.integrators).
+    check_integrator(name, checks=[check])
 
 
 @pytest.mark.parametrize("name", ["leapfrog", "verlet"])
@@ -71,20 +61,6 @@ def test_symplectic_energy_bounded(name):
     assert errs.max() < 1.2 * dt**2 / 4
     block = n // 10
     assert errs[-block:].max() < 1.05 * errs[:block].max()
-
-
-def test_state_dict_round_trip():
-    a, b = Oscillator(gamma=0.2), Oscillator(gamma=0.2)
-    ia = registry.create("integrators", "leapfrog")
-    for _ in range(10):
-        ia.step(a, 0.01, a)
-    b.x, b.v = a.x.copy(), a.v.copy()
-    ib = registry.create("integrators", "leapfrog")
-    ib.load_state_dict(ia.state_dict())
-    for _ in range(10):
-        ia.step(a, 0.01, a)
-        ib.step(b, 0.01, b)
-    assert np.array_equal(a.x, b.x) and np.array_equal(a.v, b.v)
 
 
 def test_incomplete_integrator_cannot_be_instantiated():

@@ -1,6 +1,10 @@
-"""Moment and consistency conditions (eq. 14) for every registered kernel, in 1, 2 and 3-D.
+"""Every registered kernel against its contract (eq. 14), in 1, 2 and 3-D, by the conformance kit.
 
-Kernels are taken from the registry, so an installed plugin kernel is checked too.
+Kernels are taken from the registry, so an installed plugin kernel is checked
+too. :mod:`pysph_lite.testing.kernels` lists the conditions and their
+tolerances: normalisation to 1e-8 by quadrature, the moments up to the
+declared consistency order, compact support, symmetry, the gradient against
+finite differences, h-scaling and the lattice partition of unity.
 """
 
 from __future__ import annotations
@@ -9,132 +13,25 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
 from scipy import integrate
 
 from pysph_lite import registry
+from pysph_lite.testing import KERNEL_CHECKS, check_kernel
 
 KERNELS = registry.names("kernels")
 DIMS = (1, 2, 3)
 SPHERE = {1: 2.0, 2: 2.0 * math.pi, 3: 4.0 * math.pi}  # surface of the unit sphere
 
-hs = st.floats(min_value=1e-4, max_value=10.0, allow_nan=False, allow_infinity=False)
-
-
-def make(name: str, dim: int):
-    return registry.create("kernels", name, dim=dim)
-
-
-def lattice_points(dim: int, spacing: float, reach: float, offset: np.ndarray) -> np.ndarray:
-    n = math.ceil(reach / spacing) + 1
-    ax = np.arange(-n, n + 1) * spacing
-    grid = np.stack(np.meshgrid(*([ax] * dim), indexing="ij"), axis=-1).reshape(-1, dim)
-    return grid + offset * spacing
-
 
 @pytest.mark.parametrize("name", KERNELS)
-@pytest.mark.parametrize("dim", DIMS)
-@given(h=hs)
-def test_normalised(name, dim, h):
-    # M0 = ∫ W dV = 1, by adaptive radial quadrature (relative accuracy ~1e-10).
-    k = make(name, dim)
-    val, _ = integrate.quad(lambda r: k.W(r, h) * SPHERE[dim] * r ** (dim - 1),
-                            0.0, k.support * h, limit=200,
-                            points=[h * q for q in (0.5, 1.0, 1.5, 2.0, 2.5) if q < k.support])
-    assert val == pytest.approx(1.0, abs=1e-8)
-
-
-@pytest.mark.parametrize("name", KERNELS)
-@pytest.mark.parametrize("dim", DIMS)
-@given(h=hs, offset=st.lists(st.floats(0, 1), min_size=3, max_size=3))
-def test_first_moment_and_gradient_integral_vanish(name, dim, h, offset):
-    # M1 = ∫ (x - x') W dx' = 0 and ∫ ∇W dx' = 0, by a fine Riemann sum around an
-    # arbitrary point. The midpoint-like sum of a smooth compactly supported
-    # integrand converges fast; at spacing h/12 (h/6 in 3-D) the odd moments
-    # cancel to round-off only for a symmetric grid, so the shift makes it an
-    # honest check; the bound is the sum's discretisation error, far below
-    # the moments' natural scale (h for M1, 1/h for ∫∇W).
-    k = make(name, dim)
-    spacing = h / (12.0 if dim < 3 else 6.0)
-    pts = lattice_points(dim, spacing, k.support * h, np.array(offset[:dim]))
-    r = np.linalg.norm(pts, axis=1)
-    dV = spacing**dim
-    m0 = np.sum(k.W(r, h)) * dV
-    m1 = np.sum(pts * k.W(r, h)[:, None], axis=0) * dV
-    grad = np.sum(k.gradW(pts, h, r), axis=0) * dV
-    assert m0 == pytest.approx(1.0, abs=2e-3)
-    assert np.all(np.abs(m1) < 2e-3 * h)
-    assert np.all(np.abs(grad) < 2e-2 / h)
-
-
-@pytest.mark.parametrize("name", KERNELS)
-@pytest.mark.parametrize("dim", DIMS)
-@given(h=hs, q=st.lists(st.floats(0.0, 5.0), min_size=1, max_size=50))
-def test_non_negative_and_compact(name, dim, h, q):
-    k = make(name, dim)
-    r = np.asarray(q) * h
-    W = k.W(r, h)
-    assert np.all(W >= 0)
-    outside = r >= k.support * h
-    assert np.all(W[outside] == 0)
-    assert np.all(k.dWdr(r, h)[outside] == 0)
-    # at the support radius itself
-    assert k.W(k.support * h, h) == 0 and k.dWdr(k.support * h, h) == 0
-
-
-@pytest.mark.parametrize("name", KERNELS)
-@pytest.mark.parametrize("dim", DIMS)
-@given(h=hs, q=st.floats(0.05, 0.97))
-def test_gradient_matches_finite_difference(name, dim, h, q):
-    k = make(name, dim)
-    r = q * k.support * h
-    eps = 1e-6 * h
-    fd = (k.W(r + eps, h) - k.W(r - eps, h)) / (2 * eps)
-    scale = k.sigma / h ** (dim + 1)  # natural size of dW/dr
-    assert float(k.dWdr(r, h)) == pytest.approx(float(fd), abs=1e-5 * scale)
-    # gradient vector = (x/r) dW/dr, and zero at r = 0
-    direction = np.zeros(dim)
-    direction[0] = 1.0
-    g = k.gradW(direction * r, h)
-    assert g[0] == pytest.approx(float(k.dWdr(r, h)))
-    assert np.all(k.gradW(np.zeros(dim), h) == 0)
-
-
-@pytest.mark.parametrize("name", KERNELS)
-@pytest.mark.parametrize("dim", DIMS)
-@given(h=hs, q=st.lists(st.floats(0.0, 4.0), min_size=1, max_size=20))
-def test_scaling_with_h(name, dim, h, q):
-    # W(r, h) = h^-d W(r/h, 1)
-    k = make(name, dim)
-    r = np.asarray(q) * h
-    np.testing.assert_allclose(k.W(r, h), h ** (-dim) * k.W(r / h, 1.0), rtol=1e-12, atol=0)
-
-
-@pytest.mark.parametrize("name", KERNELS)
-@pytest.mark.parametrize("dim", DIMS)
-@given(ratio=st.floats(2.0, 3.0), offset=st.lists(st.floats(0, 1), min_size=3, max_size=3))
-def test_partition_of_unity_on_lattice(name, dim, ratio, offset):
-    # Σ_b (m_b/ρ_b) W_ab ≈ 1 at any point of a uniform lattice away from boundaries.
-    # By Poisson summation the error is the kernel's Fourier transform at the
-    # lattice wavenumbers; for h/Δ in [2, 3] it is below 3e-4 for the cubic
-    # B-spline in 1-3D, so 5e-3 leaves room for smoother and rougher kernels alike.
-    k = make(name, dim)
-    spacing = 1.0
-    h = ratio * spacing
-    pts = lattice_points(dim, spacing, k.support * h, np.array(offset[:dim]))
-    r = np.linalg.norm(pts, axis=1)
-    assert np.sum(k.W(r, h)) * spacing**dim == pytest.approx(1.0, abs=5e-3)
+@pytest.mark.parametrize("check", [c for c in KERNEL_CHECKS if c != "input"])
+def test_kernel_contract(name, check):
+    check_kernel(name, checks=[check])
 
 
 @pytest.mark.parametrize("name", KERNELS)
 def test_bad_dimension_and_h_are_refused(name):
-    from pysph_lite.errors import ConfigurationError
-
-    with pytest.raises(ConfigurationError, match="dim"):
-        make(name, 4)
-    with pytest.raises(ConfigurationError, match="h must be"):
-        make(name, 2).W(0.1, -1.0)
+    check_kernel(name, checks=["input"])
 
 
 def test_incomplete_kernel_cannot_be_instantiated():
@@ -174,3 +71,5 @@ def test_subclass_needs_only_four_things():
         assert val == pytest.approx(1.0, abs=1e-10)
         assert np.allclose(k.gradW(np.full((1, dim), 0.05), 0.3)[0],
                            k.dWdr(0.05 * math.sqrt(dim), 0.3) / math.sqrt(dim))
+    # ... and it passes the whole contract.
+    check_kernel(Bump, max_examples=10)

@@ -1,6 +1,7 @@
 """Viscous terms of the momentum equation."""
 
 from .base import ViscosityModel
-from .builtin import MorrisViscosity, StrainRateViscosity
+from .builtin import CorrectedStrainRateViscosity, MorrisViscosity, StrainRateViscosity
 
-__all__ = ["MorrisViscosity", "StrainRateViscosity", "ViscosityModel"]
+__all__ = ["CorrectedStrainRateViscosity", "MorrisViscosity", "StrainRateViscosity",
+           "ViscosityModel"]

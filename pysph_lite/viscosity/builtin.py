@@ -6,6 +6,8 @@ import attrs
 import numpy as np
 
 from ..context import Evaluation
+from ..corrections.base import KernelCorrection
+from ..errors import ConfigurationError
 from ..validators import non_negative, positive
 from .base import ViscosityModel
 
@@ -32,6 +34,19 @@ def strain_rate_tensor(G: np.ndarray, trace_factor: float) -> np.ndarray:
     return eps
 
 
+def _correction(value: KernelCorrection | str | None) -> KernelCorrection | None:
+    """A kernel correction given as an instance, a registered name, or None."""
+    if value is None or isinstance(value, KernelCorrection):
+        return value
+    if isinstance(value, str):
+        from .. import registry
+
+        return registry.create("corrections", value)
+    raise ConfigurationError(
+        f"correction must be None, a registered correction name or a KernelCorrection, "
+        f"got {value!r}")
+
+
 @attrs.frozen
 class StrainRateViscosity(ViscosityModel):
     """The seed paper's viscous term: strain rate first (eq. 13), then its divergence (eq. 12).
@@ -45,13 +60,23 @@ class StrainRateViscosity(ViscosityModel):
     ----------
     trace_factor:
         Coefficient of ``δ_ij ∇·v`` in eq. (13): 2/3 as printed.
+    correction:
+        Kernel correction (a :mod:`pysph_lite.corrections` name or instance)
+        applied to the velocity gradient of every particle after the sums of
+        eq. (13), ``G_a <- L_a G_a``; None (default) uses eq. (13) as printed.
+        The second pass (eq. 12) stays uncorrected so that the pair forces
+        remain antisymmetric and momentum is conserved.
     """
 
     trace_factor: float = attrs.field(default=2.0 / 3.0, validator=non_negative)
+    correction: KernelCorrection | None = attrs.field(default=None, converter=_correction)
 
     def strain_rate(self, ctx: Evaluation) -> np.ndarray:
         """ε at every particle after the boundary conditions' corrections, (N, d, d), 1/s."""
         G = velocity_gradient(ctx)
+        if self.correction is not None:
+            p = ctx.particles
+            G = self.correction.factors(ctx.pairs, p.rho, p.m).correct_gradient(G)
         for bc in ctx.boundaries:
             bc.set_velocity_gradient(ctx, G)
         return strain_rate_tensor(G, self.trace_factor)
@@ -67,6 +92,19 @@ class StrainRateViscosity(ViscosityModel):
                 tkl = np.ascontiguousarray(tau[:, k, l_])
                 q[k] += (tkl[pairs.i] + tkl[pairs.j]) * pairs.gradW[l_]
         return pairs.mass_sum(q, symmetric=False)
+
+
+@attrs.frozen
+class CorrectedStrainRateViscosity(StrainRateViscosity):
+    """:class:`StrainRateViscosity` with the first-order gradient correction by default.
+
+    The velocity gradient of eq. (13) is multiplied by the inverse first-moment
+    matrix, ``G_a <- B_a⁻¹ G_a`` (:class:`~pysph_lite.corrections.GradientCorrection`),
+    so the strain rate of any linear velocity field is exact for any particle
+    arrangement, next to walls and for disordered particles.
+    """
+
+    correction: KernelCorrection | None = attrs.field(default="gradient", converter=_correction)
 
 
 @attrs.frozen
@@ -94,4 +132,5 @@ class MorrisViscosity(ViscosityModel):
         return pairs.mass_sum(fac * pairs.difference(p.v), symmetric=False)
 
 
-__all__ = ["MorrisViscosity", "StrainRateViscosity", "strain_rate_tensor", "velocity_gradient"]
+__all__ = ["CorrectedStrainRateViscosity", "MorrisViscosity", "StrainRateViscosity",
+           "strain_rate_tensor", "velocity_gradient"]

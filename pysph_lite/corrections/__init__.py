@@ -1,0 +1,14 @@
+"""Kernel corrections: per-particle factors that restore the consistency of kernel sums.
+
+See :mod:`pysph_lite.corrections.base` for the contract and
+:mod:`pysph_lite.corrections.builtin` for Shepard, first-order gradient and
+linear (reproducing-kernel) corrections.
+"""
+
+from .base import CorrectionFactors, KernelCorrection, difference_gradient, moment_matrix
+from .builtin import GradientCorrection, LinearCorrection, ShepardCorrection
+
+__all__ = [
+    "CorrectionFactors", "GradientCorrection", "KernelCorrection", "LinearCorrection",
+    "ShepardCorrection", "difference_gradient", "moment_matrix",
+]
