@@ -30,7 +30,9 @@ smoothing lengths drawn across eight decades (eq. numbers of the seed paper):
 ``lattice``
     Partition of unity ``Σ_b V_b W_ab = 1`` within 5e-3 and
     ``Σ_b V_b (x_b - x_a) ⊗ ∇W_ab = I`` within 1e-2 on a regular lattice
-    whose spacing puts 4 to 6 particles across the support radius.
+    whose spacing puts 4 to 6 particles across the support radius (the cubic
+    B-spline at h = 2-3 Δ). A kernel meant for more neighbours declares the
+    range as a class attribute ``lattice_reach = (lo, hi)``.
 ``input``
     ``dim = 4`` and ``h <= 0`` are refused with ``ConfigurationError``.
 """
@@ -75,8 +77,9 @@ def _factory(kernel: Any) -> tuple[str, Callable[[int], Kernel], type]:
                            f"got {kernel!r}")
 
 
-def _radial_integral(k: Kernel, h: float, power: int, absolute: bool = False) -> float:
-    """∫ |x|^power W dV over R^d by radial quadrature."""
+def _radial_integral(k: Kernel, h: float, power: int, absolute: bool = False,
+                     epsabs: float = 1e-14) -> float:
+    """∫ |x|^power W dV over R^d by radial quadrature (to max(epsabs, 1e-12 |value|))."""
     d = k.dim
     R = k.support * h
     breaks = [h * q for q in np.arange(0.25, k.support, 0.25)]
@@ -86,7 +89,7 @@ def _radial_integral(k: Kernel, h: float, power: int, absolute: bool = False) ->
         return (abs(w) if absolute else w) * SPHERE[d] * r ** (d - 1 + power)
 
     val, _ = integrate.quad(integrand, 0.0, R, limit=400, points=breaks or None,
-                            epsabs=0.0, epsrel=1e-12)
+                            epsabs=epsabs, epsrel=1e-12)
     return float(val)
 
 
@@ -111,8 +114,8 @@ def _normalisation(label: str, k: Kernel, h: float) -> None:
 
 def _moments(label: str, k: Kernel, h: float, order: int) -> None:
     for p in range(2, order + 1, 2):
-        val = _radial_integral(k, h, p)
-        scale = _radial_integral(k, h, p, absolute=True)
+        scale = _radial_integral(k, h, p, absolute=True, epsabs=1e-14 * (k.support * h) ** p)
+        val = _radial_integral(k, h, p, epsabs=1e-12 * scale)
         if abs(val) > 1e-8 * scale:
             fail(label, f"declares consistency_order = {order} but its moment "
                         f"∫ |x|^{p} W dV = {val:.6e} at h = {h:.6g} (scale {scale:.3e}) "
@@ -239,7 +242,7 @@ def _scaling(label: str, k: Kernel, h: float, q: np.ndarray) -> None:
 def _lattice(label: str, k: Kernel, ratio: float, offset: np.ndarray) -> None:
     d = k.dim
     spacing = 1.0
-    # ratio = support radius / spacing; 4-6 is the cubic B-spline's h = 2-3 Δ.
+    # ratio = support radius / spacing; the default 4-6 is the cubic B-spline's h = 2-3 Δ.
     h = ratio * spacing / k.support
     pts = _fine_lattice(d, spacing, k.support * h, offset)
     r = np.linalg.norm(pts, axis=1)
@@ -278,6 +281,8 @@ def _property_runs(k: Kernel, label: str, order: int, dim: int) -> dict[str, Cal
     """The hypothesis-driven checks for one kernel instance, keyed by check name."""
     hs = smoothing_lengths()
     vec = st.lists(st.floats(-1, 1), min_size=dim, max_size=dim)
+    # r = q h must stay a normal float for the scaling identities to hold to 1e-12.
+    qs = st.just(0.0) | st.floats(1e-12, 4.0)
 
     @given(h=hs)
     def normalisation(h: float) -> None:
@@ -291,7 +296,7 @@ def _property_runs(k: Kernel, label: str, order: int, dim: int) -> dict[str, Cal
     def riemann(h: float, off: np.ndarray) -> None:
         _riemann(label, k, h, off, order)
 
-    @given(h=hs, q=st.lists(st.floats(0.0, 4.0), max_size=20))
+    @given(h=hs, q=st.lists(qs, max_size=20))
     def support(h: float, q: list[float]) -> None:
         _support(label, k, h, q, order)
 
@@ -304,11 +309,13 @@ def _property_runs(k: Kernel, label: str, order: int, dim: int) -> dict[str, Cal
     def gradient(h: float, q: float, direction: list[float]) -> None:
         _gradient(label, k, h, q, np.asarray(direction, float))
 
-    @given(h=hs, q=st.lists(st.floats(0.0, 4.0), min_size=1, max_size=20))
+    @given(h=hs, q=st.lists(qs, min_size=1, max_size=20))
     def scaling(h: float, q: list[float]) -> None:
         _scaling(label, k, h, np.asarray(q))
 
-    @given(ratio=st.floats(4.0, 6.0), off=unit_offsets(dim))
+    lo, hi = getattr(type(k), "lattice_reach", (4.0, 6.0))
+
+    @given(ratio=st.floats(lo, hi), off=unit_offsets(dim))
     def lattice(ratio: float, off: np.ndarray) -> None:
         _lattice(label, k, ratio, off)
 

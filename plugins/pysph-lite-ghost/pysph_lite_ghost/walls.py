@@ -1,0 +1,145 @@
+"""A no-slip wall whose virtual particles mirror the fluid: fixed ghost particles.
+
+In the spirit of the fixed ghost particles of Marrone et al. (2011), Comput.
+Methods Appl. Mech. Eng. 200:1526: each virtual particle ``w`` at depth
+``δ`` below the wall gets its values from the *mirror point*
+``x_m = 2 s_w - x_w`` (its reflection through its foot point ``s_w`` on the
+wall), a distance ``δ`` inside the fluid:
+
+* velocity ``v_w = 2 v_wall - ṽ(x_m)``: the fluid velocity reflected through
+  the wall velocity, so the continued field takes ``v_wall`` on the wall;
+* pressure ``p_w = p̃(x_m) + ρ̃(x_m) F·(x_w - x_m)`` (hydrostatic across the
+  gap), density from the inverse EOS.
+
+``ṽ``, ``p̃``, ``ρ̃`` are interpolated from the fluid particles around
+``x_m`` with the linear reproducing-kernel correction
+(``order = 1``, exact for linear fields) or Shepard's (``order = 0``).
+
+Compared with the built-ins: :class:`~pysph_lite.boundaries.AdamiWall`
+averages the fluid around the virtual particle itself (where the support is
+half empty) rather than around its mirror;
+:class:`~pysph_lite.boundaries.ExtrapolatedWall` fits a quadratic and is
+exact for the steady Poiseuille profile, whereas the odd reflection here is
+exact for fields linear in the wall distance (``reproduces = 1``): the
+curvature of a parabolic profile changes sign across the wall.
+"""
+
+from __future__ import annotations
+
+import attrs
+import numpy as np
+
+from pysph_lite.boundaries import WallBoundary
+from pysph_lite.context import Evaluation
+from pysph_lite.corrections.base import invert_moment_matrices
+from pysph_lite.errors import ConfigurationError
+from pysph_lite.neighbours import CrossSearch
+from pysph_lite.particles import Particles
+from pysph_lite.validators import one_of
+
+
+@attrs.define(eq=False)
+class MirrorWall(WallBoundary):
+    """No-slip wall of fixed ghost particles that mirror the fluid through the wall.
+
+    Parameters
+    ----------
+    indices, velocity:
+        Virtual particles owned and the wall velocity (see
+        :class:`~pysph_lite.boundaries.WallBoundary`).
+    surface_points:
+        Shape (len(indices), d): each virtual particle's foot point on the
+        wall surface, m. They move with the wall.
+    order:
+        Interpolation at the mirror points: 1 (linear, default) or 0 (Shepard).
+    """
+
+    surface_points: np.ndarray = attrs.field(kw_only=True,
+                                             converter=lambda a: np.asarray(a, dtype=float))
+    order: int = attrs.field(default=1, kw_only=True, validator=one_of((0, 1)))
+    _mirror: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
+    _search: CrossSearch | None = attrs.field(default=None, init=False, repr=False)
+    _weights: tuple[np.ndarray, np.ndarray, np.ndarray] | None = attrs.field(
+        default=None, init=False, repr=False)
+
+    def prepare(self, particles: Particles) -> None:
+        super().prepare(particles)
+        d = particles.dim
+        if self.surface_points.shape != (self.indices.size, d):
+            raise ConfigurationError(
+                f"MirrorWall.surface_points must have shape {(self.indices.size, d)}, "
+                f"got {self.surface_points.shape}")
+        # x_m - x_w = 2 (s_w - x_w): fixed, since the surface moves with the wall.
+        self._mirror = 2.0 * (self.surface_points - particles.x[self.indices])
+        self._search = None
+
+    def mirror_points(self, particles: Particles) -> np.ndarray:
+        """Current mirror points, shape (len(indices), d), m."""
+        assert self._mirror is not None
+        return particles.x[self.indices] + self._mirror
+
+    def update(self, ctx: Evaluation) -> None:
+        p, kernel, h = ctx.particles, ctx.kernel, ctx.h
+        radius = kernel.radius(h)
+        if self._search is None:
+            self._search = CrossSearch(radius, 0.1 * radius, ctx.box)
+        fluid_idx = np.flatnonzero(p.fluid)
+        xm = self.mirror_points(p)
+        k, fl = self._search.candidates(xm, p.x[fluid_idx])
+        f = fluid_idx[fl]
+        dq = p.x[f] - xm[k]
+        ctx.box.minimum_image(dq)
+        w = kernel.W(np.sqrt(np.einsum("pk,pk->p", dq, dq)), h) * (p.m[f] / p.rho[f])
+        nw, d = self.indices.size, p.dim
+        m0 = np.bincount(k, w, minlength=nw)
+        empty = np.flatnonzero(m0 <= 0)
+        if empty.size:
+            raise ConfigurationError(
+                f"MirrorWall: the mirror points of virtual particle(s) "
+                f"{self.indices[empty[:10]].tolist()} have no fluid within the kernel support "
+                "(is the fluid thinner than the wall layers?)")
+        if self.order == 0:
+            phi = w / m0[k]
+        else:
+            m1 = np.stack([np.bincount(k, w * dq[:, a], minlength=nw) for a in range(d)], 1)
+            m2 = np.empty((nw, d, d))
+            for a in range(d):
+                for b in range(a, d):
+                    m2[:, a, b] = m2[:, b, a] = np.bincount(k, w * dq[:, a] * dq[:, b],
+                                                            minlength=nw)
+            inv, ok = invert_moment_matrices(m2)
+            # β = -m2⁻¹ m1, α = 1/(m0 + β·m1): Σ φ = 1 and Σ φ (x_f - x_m) = 0.
+            beta = np.where(ok[:, None], -np.einsum("akl,al->ak", inv, m1), 0.0)
+            alpha = 1.0 / (m0 + np.einsum("ak,ak->a", beta, m1))
+            phi = alpha[k] * (1.0 + np.einsum("pk,pk->p", beta[k], dq)) * w
+        self._weights = (k, f, phi)
+
+    def _at_mirror(self, values: np.ndarray) -> np.ndarray:
+        assert self._weights is not None
+        k, f, phi = self._weights
+        nw = self.indices.size
+        if values.ndim == 1:
+            return np.bincount(k, phi * values[f], minlength=nw)
+        return np.stack([np.bincount(k, phi * values[f, c], minlength=nw)
+                         for c in range(values.shape[1])], axis=1)
+
+    def set_velocity(self, ctx: Evaluation) -> None:
+        assert self.velocity is not None
+        ctx.particles.v[self.indices] = 2.0 * self.velocity - self._at_mirror(ctx.particles.v)
+
+    def set_pressure(self, ctx: Evaluation) -> None:
+        p = ctx.particles
+        p_m = self._at_mirror(p.p)
+        rho_m = self._at_mirror(p.rho)
+        assert self._mirror is not None
+        # x_w - x_m = -mirror offset; only the wall-normal part of F enters, as it is along it.
+        p_w = p_m - rho_m * (self._mirror @ ctx.body_force)
+        p.p[self.indices] = p_w
+        if ctx.eos.has_inverse:
+            rho = ctx.eos.density(p_w)
+            p.rho[self.indices] = np.where(rho > 0, rho, ctx.eos.rho0)
+        else:
+            p.rho[self.indices] = rho_m
+
+
+__all__ = ["MirrorWall"]
