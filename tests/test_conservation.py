@@ -29,7 +29,7 @@ def periodic_box(viscosity: str, density: str, eos: str, xsph: float, seed: int 
     )
 
 
-@pytest.mark.parametrize("viscosity", ["morris", "strain_rate"])
+@pytest.mark.parametrize("viscosity", ["morris", "strain_rate", "strain_rate_corrected"])
 @pytest.mark.parametrize("density", ["summation", "continuity"])
 @pytest.mark.parametrize("eos", ["isothermal", "tait"])
 def test_momentum_and_mass(viscosity, density, eos):

@@ -315,8 +315,10 @@ def check_boundary(boundary: Any, *, factory: Callable[[Channel], BoundaryCondit
     def galilean(U: float) -> None:
         _galilean(label, make, kernel, U)
 
+    degree = reproduces or 1
+
     @cfg
-    @given(coeffs=st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4).filter(
+    @given(coeffs=st.lists(st.floats(-1.0, 1.0), min_size=degree, max_size=degree).filter(
         lambda c: max(abs(v) for v in c) > 1e-2))
     def reproduce(coeffs: list[float]) -> None:
         assert reproduces is not None

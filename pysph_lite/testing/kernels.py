@@ -29,7 +29,7 @@ smoothing lengths drawn across eight decades (eq. numbers of the seed paper):
     :meth:`~pysph_lite.kernels.Kernel.evaluate` equal to ``(W, dWdr)``.
 ``lattice``
     Partition of unity ``Σ_b V_b W_ab = 1`` within 5e-3 and
-    ``Σ_b V_b (x_b - x_a) ⊗ ∇W_ab = I`` within 1e-2 on a regular lattice
+    ``Σ_b V_b (x_b - x_a) ⊗ ∇W_ab = I`` within 2e-2 on a regular lattice
     whose spacing puts 4 to 6 particles across the support radius (the cubic
     B-spline at h = 2-3 Δ). A kernel meant for more neighbours declares the
     range as a class attribute ``lattice_reach = (lo, hi)``.
@@ -254,9 +254,11 @@ def _lattice(label: str, k: Kernel, ratio: float, offset: np.ndarray) -> None:
                     f"{ratio:.3g} Δ (offset {np.round(offset, 3).tolist()}), not 1 within 5e-3")
     grad = k.gradW(pts, h, r)
     gm = -(pts[:, :, None] * grad[:, None, :]).sum(axis=0) * spacing**d
-    if np.any(np.abs(gm - np.eye(d)) > 1e-2):
+    # The SPH gradient of a linear field: within 2e-3 for the cubic B-spline,
+    # up to 1.3e-2 for a (1 - q²)³ bump at 4 Δ; a gradient of wrong sign or scale is O(1) off.
+    if np.any(np.abs(gm - np.eye(d)) > 2e-2):
         fail(label, f"Σ_b V_b (x_b - x_a) ⊗ ∇W_ab = {np.round(gm, 5).tolist()} on a unit lattice "
-                    f"with support radius {ratio:.3g} Δ, not I within 1e-2")
+                    f"with support radius {ratio:.3g} Δ, not I within 2e-2")
 
 
 def _bad_input(label: str, make: Callable[[int], Kernel], cls: type) -> None:

@@ -80,8 +80,8 @@ class SuperBump(Kernel):
     It is built on a bump whose first four derivatives vanish at the support
     edge rather than on Lucy's kernel: the lattice sums of ``f₄`` inherit the
     base's smoothness there, and the super-kernel of Lucy's shape has lattice
-    errors of the first-order gradient condition of 3-14 % at 4-10 particles
-    per support radius; this one stays within 1 % from 6 on (``lattice_reach``).
+    errors of the first-order gradient condition of 2-14 % at 4-10 particles
+    per support radius; this one stays within 0.5 % from 6 on (``lattice_reach``).
     ``f₄`` is negative in an outer ring, as every kernel of this order is.
     """
 
