@@ -1,5 +1,7 @@
 """The ``pysph-lite`` command line.
 
+Usage::
+
     pysph-lite run CASE [--preset P] [--t-end T] [--dt DT] [--out DIR] [--ny N] [--nx N]
                         [--set KEY=VALUE ...] [--quiet]
     pysph-lite plugins

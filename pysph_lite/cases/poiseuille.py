@@ -100,7 +100,7 @@ PRESET_CHOICES: dict[str, dict[str, Any]] = {
 class PoiseuilleCase(Case):
     """Start-up plane Poiseuille flow (seed paper, section 4; Morris et al. 1997).
 
-    Parameters (SI units)
+    Parameters
     ----------
     preset:
         ``"seed"``: the paper's method as printed -- strain-rate viscosity
@@ -112,7 +112,7 @@ class PoiseuilleCase(Case):
     ny, nx:
         Fluid rows across the channel and columns along it (paper: 41 × 21).
     l, rho0, nu, F:
-        Plate spacing, density, kinematic viscosity, body force.
+        Plate spacing, density, kinematic viscosity, body force (SI units).
     kernel, h_factor, density, eos, c, viscosity, wall, placement, xsph, integrator:
         Override the preset's choice (registry names; ``h_factor`` = h/Δy;
         ``c`` the EOS sound speed).

@@ -41,7 +41,7 @@ import numpy as np
 
 from ..pairs import Pairs
 
-#: |det B| below this fraction of (tr B / d)^d marks a degenerate neighbourhood.
+#: ``|det B|`` below this fraction of ``(tr B / d)^d`` marks a degenerate neighbourhood.
 DEGENERATE = 1e-6
 
 

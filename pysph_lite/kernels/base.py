@@ -63,7 +63,7 @@ class Kernel(ABC):
 
     @abstractmethod
     def normalisation(self, dim: int) -> float:
-        """sigma_d such that sigma_d * ∫ f(|y|) d^d y = 1 (y dimensionless)."""
+        """sigma_d such that ``sigma_d * ∫ f(|y|) d^d y = 1`` (y dimensionless)."""
 
     # ---- provided by the base class -------------------------------------------------
     @property

@@ -16,7 +16,7 @@ particles exposes their indices as ``indices``.
 ``rest`` (walls)
     Fluid and wall at rest: the virtual particles are at rest, with finite
     pressure and positive density; 40 steps later the fluid is still at rest
-    (|v| < 10⁻² c, the velocity a 1 % density error would launch).
+    (``|v| < 10⁻² c``, the velocity a 1 % density error would launch).
 ``galilean`` (walls)
     Wall and fluid moving together at the same velocity ``U`` along the wall:
     the virtual particles move with ``U`` too (to 1e-9).
@@ -135,7 +135,10 @@ def default_factory(cls: type) -> Callable[[Channel], BoundaryCondition]:
     return make
 
 
-def _simulation(ch: Channel, bc: BoundaryCondition, c: float = 1.0) -> Simulation:
+def channel_simulation(ch: Channel, bc: BoundaryCondition, c: float = 1.0) -> Simulation:
+    """The channel with ``bc`` (and the periodic boundary along x unless ``bc`` is one):
+    summation density, p = c² (ρ - ρ0) with ``c`` in m/s, Morris viscosity μ = 10⁻³ Pa·s,
+    leapfrog."""
     d = ch.particles.dim
     box = bc.box(d)
     bcs = [bc] if box is not None and box.periodic[0] else [ch.periodic, bc]
@@ -158,7 +161,7 @@ def _locality(label: str, make: Callable[[Channel], BoundaryCondition], kernel: 
               ) -> None:
     ch = channel(kernel)
     bc = make(ch)
-    sim = _simulation(ch, bc)
+    sim = channel_simulation(ch, bc)
     p = sim.particles
     rng = np.random.default_rng(seed)
     p.v[p.fluid] = rng.normal(0.0, 1e-3, (p.n_fluid, 2))
@@ -190,7 +193,7 @@ def _locality(label: str, make: Callable[[Channel], BoundaryCondition], kernel: 
 def _rest(label: str, make: Callable[[Channel], BoundaryCondition], kernel: Any) -> None:
     ch = channel(kernel)
     bc = make(ch)
-    sim = _simulation(ch, bc, c=1.0)
+    sim = channel_simulation(ch, bc, c=1.0)
     p = sim.particles
     owned = _owned(bc, p.n)
     sim.accelerations()
@@ -211,7 +214,7 @@ def _galilean(label: str, make: Callable[[Channel], BoundaryCondition], kernel: 
     ch = channel(kernel)
     bc = make(ch)
     bc.velocity = np.array([U, 0.0])  # type: ignore[attr-defined]
-    sim = _simulation(ch, bc)
+    sim = channel_simulation(ch, bc)
     p = sim.particles
     p.v[p.fluid] = [U, 0.0]
     owned = _owned(bc, p.n)
@@ -226,7 +229,7 @@ def _reproduces(label: str, make: Callable[[Channel], BoundaryCondition], kernel
                 degree: int, coeffs: list[float]) -> None:
     ch = channel(kernel)
     bc = make(ch)
-    sim = _simulation(ch, bc)
+    sim = channel_simulation(ch, bc)
     p = sim.particles
     c = np.asarray(coeffs[:degree])
 
@@ -346,4 +349,5 @@ def check_boundary(boundary: Any, *, factory: Callable[[Channel], BoundaryCondit
     return done
 
 
-__all__ = ["BOUNDARY_CHECKS", "Channel", "channel", "check_boundary", "default_factory"]
+__all__ = ["BOUNDARY_CHECKS", "Channel", "channel", "channel_simulation", "check_boundary",
+           "default_factory"]

@@ -344,9 +344,12 @@ def check_kernel(kernel: Any, *, dims: Iterable[int] = (1, 2, 3), max_examples: 
     checks:
         Subset of :data:`KERNEL_CHECKS` (module docstring) to run.
 
-    Returns the names of the checks run; raises
-    :class:`~pysph_lite.testing.ConformanceError` naming the first violated
-    condition, the kernel, the dimension and the values found.
+    Returns
+    -------
+    list of str
+        The names of the checks run. A violated condition raises
+        :class:`~pysph_lite.testing.ConformanceError` naming the condition,
+        the kernel, the dimension and the values found.
     """
     name, make, cls = _factory(kernel)
     checks = tuple(checks)

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import attrs
 import numpy as np
-
 from pysph_lite.boundaries import WallBoundary
 from pysph_lite.context import Evaluation
 from pysph_lite.corrections.base import invert_moment_matrices

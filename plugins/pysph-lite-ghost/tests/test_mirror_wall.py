@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pysph_lite_ghost import MirrorWall
-
 from pysph_lite import registry
 from pysph_lite.cases.poiseuille import PoiseuilleCase
 from pysph_lite.errors import ConfigurationError
 from pysph_lite.runner import run_case
 from pysph_lite.testing import ConformanceError, check_boundary
+
+from pysph_lite_ghost import MirrorWall
 
 
 def test_mirror_wall_conforms():

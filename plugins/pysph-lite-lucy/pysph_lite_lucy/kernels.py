@@ -21,7 +21,6 @@ import math
 
 import attrs
 import numpy as np
-
 from pysph_lite.kernels import Kernel
 
 #: σ_d with σ_d ∫ (1 + 3|y|)(1 - |y|)³ d^d y = 1 over the unit ball, for support 2h

@@ -5,14 +5,14 @@ from __future__ import annotations
 import json
 
 import numpy as np
-import pytest
-from pysph_lite_lucy import Lucy, SuperBump
-from scipy import integrate
-
 import pysph_lite as sl
+import pytest
 from pysph_lite import registry
 from pysph_lite.cli import main
 from pysph_lite.testing import check_kernel
+from scipy import integrate
+
+from pysph_lite_lucy import Lucy, SuperBump
 
 
 def test_lucy_conforms():

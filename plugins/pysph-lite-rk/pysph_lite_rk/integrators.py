@@ -18,7 +18,6 @@ from typing import ClassVar
 
 import attrs
 import numpy as np
-
 from pysph_lite.integrators import Integrator
 from pysph_lite.integrators.base import State, System
 

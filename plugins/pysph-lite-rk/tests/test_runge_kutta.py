@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import attrs
 import pytest
-from pysph_lite_rk import RK4, SSPRK3
-
 from pysph_lite import registry
 from pysph_lite.cases.poiseuille import PoiseuilleCase
 from pysph_lite.runner import run_case
 from pysph_lite.testing import ConformanceError, check_integrator
+
+from pysph_lite_rk import RK4, SSPRK3
 
 
 @pytest.mark.parametrize("name", ["rk4", "ssprk3"])
