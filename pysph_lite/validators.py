@@ -48,14 +48,29 @@ def unit_interval(inst: Any, attr: Any, value: Any) -> None:
 def one_of(choices: Iterable[Any]):
     """Value must be one of ``choices``."""
     allowed = tuple(choices)
+    bools = any(isinstance(a, bool) for a in allowed)
+    # Integer choices (dimensions, orders) take integers only: 3.0 == 3 must not pass.
+    ints = all(isinstance(a, int) and not isinstance(a, bool) for a in allowed)
 
     def check(inst: Any, attr: Any, value: Any) -> None:
-        if value not in allowed:
+        try:
+            ok = value in allowed and (bools or not isinstance(value, bool))
+        except TypeError:  # unhashable or incomparable
+            ok = False
+        if ints and not isinstance(value, (int, np.integer)):
+            ok = False
+        if not ok:
             raise ConfigurationError(
                 f"{_name(inst, attr)} must be one of {allowed}, got {value!r}"
             )
 
     return check
+
+
+def boolean(inst: Any, attr: Any, value: Any) -> None:
+    """Value must be True or False."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ConfigurationError(f"{_name(inst, attr)} must be True or False, got {value!r}")
 
 
 def int_at_least(lo: int):
@@ -80,3 +95,28 @@ def finite_vector(inst: Any, attr: Any, value: Any) -> None:
 
 def _is_real(value: Any) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+
+
+def registered(group: str, base: str | None = None):
+    """None, or the name of a component registered in ``group`` (optionally deriving from the
+    class named ``base``, looked up in the group's package)."""
+
+    def check(inst: Any, attr: Any, value: Any) -> None:
+        if value is None:
+            return
+        from . import registry
+
+        try:
+            cls = registry.get(group, value)
+        except ConfigurationError as exc:
+            raise ConfigurationError(f"{_name(inst, attr)}: {exc}") from None
+        if base is not None:
+            import importlib
+
+            want = getattr(importlib.import_module(f"pysph_lite.{group}"), base)
+            if not issubclass(cls, want):
+                raise ConfigurationError(
+                    f"{_name(inst, attr)} must name a {base}, got {value!r} "
+                    f"({cls.__name__})")
+
+    return check

@@ -14,6 +14,7 @@ import pytest
 from hypothesis import given
 
 from pysph_lite import ConfigurationError, Particles, registry
+from pysph_lite.cases.poiseuille import PoiseuilleCase
 from pysph_lite.cli import main
 from pysph_lite.corrections import GradientCorrection
 from pysph_lite.neighbours import Box
@@ -78,9 +79,11 @@ def test_correction_option_is_validated():
         StrainRateViscosity(mu=1.0, correction="nope")
     with pytest.raises(ConfigurationError, match="correction must be None"):
         StrainRateViscosity(mu=1.0, correction=3)
-    assert isinstance(StrainRateViscosity(mu=1.0, correction="linear").correction,
+    assert isinstance(StrainRateViscosity(mu=1.0, correction="linear").kernel_correction,
                       registry.get("corrections", "linear"))
-    assert StrainRateViscosity(mu=1.0).correction is None
+    own = GradientCorrection()
+    assert StrainRateViscosity(mu=1.0, correction=own).kernel_correction is own
+    assert StrainRateViscosity(mu=1.0).kernel_correction is None
 
 
 def test_corrected_viscosity_by_name_on_the_command_line(tmp_path):
@@ -91,3 +94,22 @@ def test_corrected_viscosity_by_name_on_the_command_line(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["components"]["viscosity"] == "strain_rate_corrected"
     assert summary["status"] == "completed"
+
+
+def test_a_corrected_viscosity_stays_on_the_numpy_path():
+    # The compiled fast path has no kernel correction: a simulation that asks for one
+    # runs on the numpy path instead of silently dropping the correction.
+    from types import SimpleNamespace
+
+    from pysph_lite import fast
+
+    corrected = PoiseuilleCase(preset="seed", ny=11, nx=11,
+                               viscosity="strain_rate_corrected").build()
+    assert corrected.backend_in_use == "numpy"
+    if not fast.available():
+        pytest.skip("numba is not installed: only the numpy path exists")
+    plain = PoiseuilleCase(preset="seed", ny=11, nx=11).build()
+    assert plain.backend_in_use == "numba"
+    option = SimpleNamespace(kernel=plain.kernel, density=plain.density, boundaries=(),
+                             viscosity=StrainRateViscosity(mu=1e-3, correction="gradient"))
+    assert "kernel correction GradientCorrection has no fast path" in fast.unsupported(option)

@@ -8,12 +8,14 @@ fed only by installed entry points, so uninstalling removes them.
 from __future__ import annotations
 
 import importlib.metadata as md
+import json
 import os
 import re
 from pathlib import Path
 
 import pytest
 
+from pysph_lite import config as config_module
 from pysph_lite import registry
 from pysph_lite.cli import main
 
@@ -98,3 +100,32 @@ def test_readme_test_command_installs_the_plugins():
     readme = (ROOT / "README.md").read_text()
     cmd = re.search(r"<!-- quickstart:test -->\n```sh\n(.*?)\n```", readme).group(1)
     assert "./plugins/*/" in cmd and "pytest" in cmd
+
+
+def test_plugin_components_in_a_configuration_file(tmp_path):
+    # Configuration files name components through the same registry.
+    wanted = {"kernel": "lucy", "integrator": "rk4", "viscosity": "strain_rate_corrected"}
+    for kind, name in wanted.items():
+        group = {"kernel": "kernels", "integrator": "integrators", "viscosity": "viscosity"}[kind]
+        if name not in registry.names(group):
+            pytest.skip(f"{name} is not installed")
+    config = tmp_path / "run.toml"
+    config.write_text(
+        '[case]\nname = "poiseuille"\npreset = "seed"\n\n'
+        "[case.parameters]\nny = 11\nnx = 11\n\n"
+        + "".join(f'[components.{k}]\nname = "{v}"\n\n' for k, v in wanted.items())
+        + "[run]\nt_end = 0.0225\n")
+    out = tmp_path / "out"
+    assert main(["run", str(config), "--out", str(out), "-q"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert {k: summary["components"][k] for k in wanted} == wanted
+    # The corrected viscosity really corrects: it does not inherit the seed model's
+    # correction = None when swapped in.
+    _, sim = config_module.load(config).build()
+    assert type(sim.viscosity.kernel_correction).__name__ == "GradientCorrection"
+    # The resolved configuration names them too, and runs again as it is.
+    resolved = (out / "config.resolved.toml").read_text()
+    assert 'name = "lucy"' in resolved and 'name = "strain_rate_corrected"' in resolved
+    again = tmp_path / "again"
+    assert main(["run", str(out / "config.resolved.toml"), "--out", str(again), "-q"]) == 0
+    assert json.loads((again / "summary.json").read_text())["errors"] == summary["errors"]

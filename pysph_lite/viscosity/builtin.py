@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import attrs
 import numpy as np
 
@@ -34,17 +36,26 @@ def strain_rate_tensor(G: np.ndarray, trace_factor: float) -> np.ndarray:
     return eps
 
 
-def _correction(value: KernelCorrection | str | None) -> KernelCorrection | None:
-    """A kernel correction given as an instance, a registered name, or None."""
+def _check_correction(inst: Any, attr: Any, value: Any) -> None:
+    """None, a registered correction name, or a KernelCorrection instance."""
     if value is None or isinstance(value, KernelCorrection):
-        return value
+        return
+    if isinstance(value, str):
+        from .. import registry
+
+        registry.get("corrections", value)  # names the available ones if unknown
+        return
+    raise ConfigurationError(
+        f"{type(inst).__name__}.{attr.name}: correction must be None, a registered correction "
+        f"name or a KernelCorrection, got {value!r}")
+
+
+def _resolve_correction(value: KernelCorrection | str | None) -> KernelCorrection | None:
     if isinstance(value, str):
         from .. import registry
 
         return registry.create("corrections", value)
-    raise ConfigurationError(
-        f"correction must be None, a registered correction name or a KernelCorrection, "
-        f"got {value!r}")
+    return value
 
 
 @attrs.frozen
@@ -69,14 +80,21 @@ class StrainRateViscosity(ViscosityModel):
     """
 
     trace_factor: float = attrs.field(default=2.0 / 3.0, validator=non_negative)
-    correction: KernelCorrection | None = attrs.field(default=None, converter=_correction)
+    correction: KernelCorrection | str | None = attrs.field(default=None,
+                                                           validator=_check_correction)
+
+    @property
+    def kernel_correction(self) -> KernelCorrection | None:
+        """The correction as a component (a name is looked up in the registry)."""
+        return _resolve_correction(self.correction)
 
     def strain_rate(self, ctx: Evaluation) -> np.ndarray:
         """ε at every particle after the boundary conditions' corrections, (N, d, d), 1/s."""
         G = velocity_gradient(ctx)
-        if self.correction is not None:
+        correction = self.kernel_correction
+        if correction is not None:
             p = ctx.particles
-            G = self.correction.factors(ctx.pairs, p.rho, p.m).correct_gradient(G)
+            G = correction.factors(ctx.pairs, p.rho, p.m).correct_gradient(G)
         for bc in ctx.boundaries:
             bc.set_velocity_gradient(ctx, G)
         return strain_rate_tensor(G, self.trace_factor)
@@ -101,10 +119,13 @@ class CorrectedStrainRateViscosity(StrainRateViscosity):
     The velocity gradient of eq. (13) is multiplied by the inverse first-moment
     matrix, ``G_a <- B_a⁻¹ G_a`` (:class:`~pysph_lite.corrections.GradientCorrection`),
     so the strain rate of any linear velocity field is exact for any particle
-    arrangement, next to walls and for disordered particles.
+    arrangement, next to walls and for disordered particles. Other corrections:
+    ``StrainRateViscosity(correction=...)``.
     """
 
-    correction: KernelCorrection | None = attrs.field(default="gradient", converter=_correction)
+    # Not a constructor parameter: the class *is* the corrected scheme (a configuration
+    # that swaps it in must not inherit another model's ``correction = None``).
+    correction: KernelCorrection | str | None = attrs.field(default="gradient", init=False)
 
 
 @attrs.frozen

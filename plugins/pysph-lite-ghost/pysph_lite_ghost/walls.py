@@ -53,6 +53,10 @@ class MirrorWall(WallBoundary):
         Interpolation at the mirror points: 1 (linear, default) or 0 (Shepard).
     """
 
+    #: The hooks gather fluid data with their own search, not from ctx.pairs, so the
+    #: wall also runs on the compiled fast path.
+    uses_pairs = False
+
     surface_points: np.ndarray = attrs.field(kw_only=True,
                                              converter=lambda a: np.asarray(a, dtype=float))
     order: int = attrs.field(default=1, kw_only=True, validator=one_of((0, 1)))
