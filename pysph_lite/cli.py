@@ -1,5 +1,7 @@
 """The ``pysph-lite`` command line.
 
+Usage::
+
     pysph-lite run CASE|CONFIG.toml [--preset P] [--t-end T] [--dt DT] [--out DIR] [--ny N]
                         [--nx N] [--set KEY=VALUE ...] [--quiet] [--allow-unstable-dt]
                         [--snapshot-every N] [--snapshot-times T,...] [--fields F,...]

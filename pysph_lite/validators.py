@@ -49,11 +49,15 @@ def one_of(choices: Iterable[Any]):
     """Value must be one of ``choices``."""
     allowed = tuple(choices)
     bools = any(isinstance(a, bool) for a in allowed)
+    # Integer choices (dimensions, orders) take integers only: 3.0 == 3 must not pass.
+    ints = all(isinstance(a, int) and not isinstance(a, bool) for a in allowed)
 
     def check(inst: Any, attr: Any, value: Any) -> None:
         try:
             ok = value in allowed and (bools or not isinstance(value, bool))
         except TypeError:  # unhashable or incomparable
+            ok = False
+        if ints and not isinstance(value, (int, np.integer)):
             ok = False
         if not ok:
             raise ConfigurationError(

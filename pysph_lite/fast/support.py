@@ -47,6 +47,10 @@ def first_unsupported(sim: Any) -> str | None:
         return f"density scheme {type(sim.density).__name__} has no fast path"
     if sim.viscosity is not None and type(sim.viscosity) not in VISCOSITY:
         return f"viscosity model {type(sim.viscosity).__name__} has no fast path"
+    correction = getattr(sim.viscosity, "kernel_correction", None)
+    if correction is not None:
+        return (f"viscosity model {type(sim.viscosity).__name__} with the kernel correction "
+                f"{type(correction).__name__} has no fast path")
     for bc in sim.boundaries:
         if getattr(type(bc), "uses_pairs", True):
             return (f"boundary condition {type(bc).__name__} reads ctx.pairs "
