@@ -1,7 +1,8 @@
 """The component registry, fed by Python entry points.
 
 Every pluggable component -- kernels, equations of state, density schemes,
-viscosity models, boundary conditions, integrators and cases -- is found
+viscosity models, boundary conditions, integrators, cases and particle-shifting
+techniques -- is found
 through an entry-point group ``pysph_lite.<group>``. The built-ins register
 through pysph_lite's own ``pyproject.toml``, exactly as a third-party plugin
 does through its own, so there is one path for both.
@@ -51,6 +52,7 @@ def _base_classes() -> dict[str, type]:
     from .eos.base import EquationOfState
     from .integrators.base import Integrator
     from .kernels.base import Kernel
+    from .shifting.base import ParticleShifting
     from .viscosity.base import ViscosityModel
 
     return {
@@ -61,12 +63,14 @@ def _base_classes() -> dict[str, type]:
         "boundaries": BoundaryCondition,
         "integrators": Integrator,
         "cases": Case,
+        "shifting": ParticleShifting,
     }
 
 
 #: The groups, in the order ``pysph-lite plugins`` prints them.
 GROUPS: tuple[str, ...] = (
     "kernels", "eos", "density", "viscosity", "boundaries", "integrators", "cases",
+    "shifting",
 )
 
 

@@ -118,6 +118,7 @@ def components(sim: Simulation) -> dict[str, Any]:
         "viscosity": None if sim.viscosity is None else label(sim.viscosity, "viscosity"),
         "boundaries": [label(b, "boundaries") for b in sim.boundaries],
         "integrator": label(sim.integrator, "integrators"), "xsph": sim.xsph,
+        "shifting": None if sim.shifting is None else label(sim.shifting, "shifting"),
     }
 
 

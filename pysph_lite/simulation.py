@@ -10,9 +10,14 @@ One force evaluation (called by the integrator, see
 4. pressure from the equation of state (eq. 19) for every particle, then the
    boundaries' ``set_pressure``;
 5. acceleration: pressure term of eq. (12), the viscous term (eq. 12-13 or
-   another model), and the body force on the fluid.
+   another model), and the body force on the fluid;
+6. particle shifting (optional, :mod:`pysph_lite.shifting`): the shift
+   velocity δu from this evaluation's pairs and, if the shifting corrects
+   the fields, ``(δu·∇)v`` added to the acceleration and ``(δu·∇)ρ`` to an
+   integrated density rate.
 
-The drift velocity adds the XSPH correction (eq. 20) to the fluid velocity.
+The drift velocity adds the XSPH correction (eq. 20) and the shift velocity
+δu of step 6 to the fluid velocity.
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ from .kernels.base import Kernel
 from .neighbours import Box, NeighbourSearch
 from .pairs import Pairs, PairTopology
 from .particles import Particles
+from .shifting.base import ParticleShifting
 from .validators import non_negative, optional_positive, positive, unit_interval
 from .viscosity.base import ViscosityModel
 
@@ -122,6 +128,8 @@ class Simulation:
         Fluid densities outside ``[lo, hi] · ρ0`` stop the run (None: no check).
     check_every:
         Check the fields for NaN/Inf and the density band every this many steps.
+    shifting:
+        Particle-shifting technique (None: particles move with the fluid).
     """
 
     particles: Particles = attrs.field(validator=_instance_of(Particles, "a Particles set"))
@@ -145,6 +153,9 @@ class Simulation:
     skin: float = attrs.field(default=0.2, validator=non_negative)
     density_band: tuple[float, float] | None = (0.5, 2.0)
     check_every: int = attrs.field(default=1)
+    shifting: ParticleShifting | None = attrs.field(
+        default=None, validator=_instance_of(ParticleShifting, "a particle-shifting technique",
+                                             optional=True))
 
     t: float = attrs.field(default=0.0, init=False)
     step_count: int = attrs.field(default=0, init=False)
@@ -154,6 +165,7 @@ class Simulation:
     _ctx: Evaluation | None = attrs.field(default=None, init=False, repr=False)
     _rates: Rates | None = attrs.field(default=None, init=False, repr=False)
     _topology: PairTopology | None = attrs.field(default=None, init=False, repr=False)
+    _shift: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
 
     def __attrs_post_init__(self) -> None:
         d = self.particles.dim
@@ -263,13 +275,21 @@ class Simulation:
         if self.viscosity is not None:
             a += self.viscosity.acceleration(ctx)
         a[p.fluid] += self.body_force
+        if self.shifting is not None:
+            self._shift = self.shifting.velocity(ctx)
+            if self.shifting.correct:
+                dv, drho = self.shifting.correction(ctx, self._shift, drhodt is not None)
+                a += dv
+                if drhodt is not None and drho is not None:
+                    drhodt[p.fluid] += drho[p.fluid]
         a[~p.fluid] = 0.0
         self._ctx = ctx
         self._rates = Rates(a, drhodt)
         return self._rates
 
     def drift_velocity(self, state: Particles | None = None) -> np.ndarray:
-        """Velocity with which positions move: v + XSPH (eq. 20) for fluid, prescribed for walls."""
+        """Velocity with which positions move: v + XSPH (eq. 20) + shift for fluid, prescribed
+        for walls."""
         if self._ctx is None:
             self.accelerations()
         ctx = self._ctx
@@ -280,6 +300,8 @@ class Simulation:
             for bc in self.boundaries:
                 bc.set_velocity(ctx)
             u += xsph_correction(ctx, self.xsph)
+        if self._shift is not None:
+            u += self._shift
         u[~p.fluid] = 0.0
         for bc in self.boundaries:
             moving = bc.drift_velocity(p)

@@ -1,0 +1,159 @@
+"""Particle shifting: it orders a disordered set, leaves a lattice alone, is registered,
+is optional, and conserves momentum exactly when it does not correct the fields."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pysph_lite import ConfigurationError, Particles, Simulation, registry
+from pysph_lite.boundaries import PeriodicBoundary
+from pysph_lite.cases.poiseuille import PoiseuilleCase
+from pysph_lite.cli import plugins_table
+from pysph_lite.neighbours import Box
+from pysph_lite.particles import lattice
+from pysph_lite.shifting import FickianShifting, ParticleShifting, disorder
+from pysph_lite.shifting.base import directional_derivative
+from pysph_lite.viscosity.builtin import velocity_gradient
+
+N, L = 20, 1.0
+DX = L / N
+BOX = Box(np.zeros(2), np.array([L, L]))
+
+
+def box_sim(x, v, *, shifting=None, c=1e-6, viscosity=None, dt=None, density="summation"):
+    n = len(x)
+    p = Particles(x=x, v=v, m=np.full(n, DX * DX), rho=np.ones(n), fluid=np.ones(n, bool))
+    return Simulation(
+        particles=p, kernel=registry.create("kernels", "cubic_spline", dim=2), h=1.3 * DX,
+        eos=registry.create("eos", "linear", c=c, rho0=1.0),
+        density=registry.create("density", density),
+        viscosity=viscosity,
+        boundaries=[PeriodicBoundary(0, 0.0, L), PeriodicBoundary(1, 0.0, L)],
+        integrator=registry.create("integrators", "leapfrog"), dt=dt, shifting=shifting)
+
+
+def perturbed_lattice(amplitude=0.3, seed=3):
+    rng = np.random.default_rng(seed)
+    return np.mod(lattice(DX, (N, N)) + rng.uniform(-amplitude, amplitude, (N * N, 2)) * DX, L)
+
+
+def test_registered_and_listed():
+    assert registry.get("shifting", "fickian") is FickianShifting
+    assert issubclass(FickianShifting, ParticleShifting)
+    table = plugins_table()
+    assert "[pysph_lite.shifting]" in table and "fickian" in table
+
+
+def test_disorder_measure():
+    assert disorder(lattice(DX, (N, N)), BOX) < 1e-12
+    rng = np.random.default_rng(0)
+    # Poisson points in 2-D: nearest-neighbour distance is Rayleigh-distributed, CV = 0.52.
+    assert disorder(rng.uniform(0, L, (4000, 2)), BOX) == pytest.approx(0.523, abs=0.03)
+    assert 0.05 < disorder(perturbed_lattice(), BOX) < 0.3
+    with pytest.raises(ConfigurationError, match="shape"):
+        disorder(np.zeros((1, 2)))
+
+
+def test_disordered_lattice_becomes_ordered():
+    """A lattice jittered by ±0.3 Δx relaxes once the shift has carried particles 5 Δx.
+
+    Tiny sound speed and zero velocity: pressure forces (~c²) are negligible and the
+    fluid is at rest, so only the shift moves particles. Fickian shifting is diffusion
+    with D = A h U; over a time t it damps a perturbation of wavenumber κ by
+    exp(-D κ² t). For the longest mode of the box, κ = 2π/L, with A = 4, h = 1.3 Δx,
+    U t = 5 Δx and Δx = L/20 that is exp(-2.6) = 0.07, shorter modes far more: the
+    disorder must fall well below a quarter of its initial value.
+    """
+    x = perturbed_lattice()
+    before = disorder(x, BOX)
+    still = box_sim(x.copy(), np.zeros_like(x), dt=0.05 * DX)
+    moved = box_sim(x.copy(), np.zeros_like(x), dt=0.05 * DX,
+                    shifting=FickianShifting(speed=1.0))
+    t_end = 5 * DX / 1.0
+    still.run(t_end)
+    moved.run(t_end)
+    # Without shifting nothing happens (the test would notice a shift that does nothing) ...
+    assert disorder(still.particles.x, BOX) == pytest.approx(before, rel=1e-6)
+    # ... with it the set orders; the fluid stays at rest ((δu·∇)v = 0 for v = 0).
+    assert disorder(moved.particles.x, BOX) < 0.25 * before
+    assert np.abs(moved.particles.v).max() < 1e-9
+
+
+def test_lattice_is_left_alone():
+    """On a perfect periodic lattice the concentration gradient vanishes by symmetry."""
+    x = lattice(DX, (N, N))
+    rng = np.random.default_rng(1)
+    sim = box_sim(x, rng.normal(0.0, 1.0, x.shape), shifting=FickianShifting())
+    sim.accelerations()
+    du = sim.shifting.velocity(sim.last_evaluation)
+    U = np.linalg.norm(sim.particles.v, axis=1).max()
+    assert np.abs(du).max() < 1e-12 * U
+
+
+def test_shift_velocity_is_capped():
+    x = perturbed_lattice(amplitude=0.45)
+    rng = np.random.default_rng(2)
+    sim = box_sim(x, rng.normal(0.0, 1.0, x.shape))
+    sim.accelerations()
+    ctx = sim.last_evaluation
+    U = np.linalg.norm(sim.particles.v, axis=1).max()
+    uncapped = FickianShifting(limit=1e6).velocity(ctx)
+    capped = FickianShifting(limit=0.05).velocity(ctx)
+    speed = np.linalg.norm(capped, axis=1)
+    assert np.linalg.norm(uncapped, axis=1).max() > 0.05 * U  # the cap is active
+    assert speed.max() <= 0.05 * U * (1 + 1e-12)
+    # capping shortens the shift but keeps its direction
+    keep = speed > 0
+    cos = np.einsum("ij,ij->i", capped[keep], uncapped[keep]) / (
+        speed[keep] * np.linalg.norm(uncapped[keep], axis=1))
+    assert np.all(cos > 1 - 1e-12)
+
+
+def test_directional_derivative_matches_gradient():
+    """(δu·∇)v formed directly equals δu contracted with the full SPH velocity gradient."""
+    x = perturbed_lattice()
+    rng = np.random.default_rng(4)
+    sim = box_sim(x, rng.normal(0.0, 1.0, x.shape))
+    sim.accelerations()
+    ctx = sim.last_evaluation
+    du = rng.normal(0.0, 1.0, x.shape)
+    G = velocity_gradient(ctx)
+    expected = np.einsum("ak,akl->al", du, G)
+    got = directional_derivative(ctx, du, sim.particles.v)
+    assert np.allclose(got, expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("density", ["summation", "continuity"])
+def test_momentum_exact_without_correction(density):
+    """Shifting that moves positions only leaves every pairwise-antisymmetric force intact."""
+    rng = np.random.default_rng(5)
+    x = perturbed_lattice(amplitude=0.15)
+    v = rng.normal(0.0, 0.05, x.shape)
+    sim = box_sim(x, v, c=1.0, density=density,
+                  viscosity=registry.create("viscosity", "morris", mu=5e-3),
+                  shifting=FickianShifting(correct=False))
+    p = sim.particles
+    mom0 = (p.m[:, None] * p.v).sum(axis=0)
+    scale = (p.m[:, None] * np.abs(p.v)).sum()
+    x0 = p.x.copy()
+    sim.run(40 * sim.stability_limits()["dt"])
+    mom = (p.m[:, None] * p.v).sum(axis=0)
+    # round-off of ~10⁴ pair terms per step over 40 steps, as in test_conservation.py
+    assert np.all(np.abs(mom - mom0) < 1e-12 * scale)
+    assert np.abs(p.x - x0).max() > 1e-4 * DX
+
+
+def test_optional_and_validated():
+    # The Poiseuille presets do not shift.
+    for preset in ("default", "seed"):
+        assert PoiseuilleCase(preset=preset, ny=11, nx=5).build().shifting is None
+    x = lattice(DX, (N, N))
+    with pytest.raises(ConfigurationError, match=r"Simulation\.shifting must be a"):
+        box_sim(x, np.zeros_like(x), shifting="fickian")
+    with pytest.raises(ConfigurationError, match=r"FickianShifting\.coefficient must be"):
+        FickianShifting(coefficient=-1.0)
+    with pytest.raises(ConfigurationError, match=r"FickianShifting\.speed must be"):
+        FickianShifting(speed=0.0)
+    with pytest.raises(ConfigurationError, match=r"FickianShifting\.correct must be True"):
+        FickianShifting(correct="yes")
