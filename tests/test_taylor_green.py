@@ -17,7 +17,7 @@ from pysph_lite.cases.taylor_green import (
     taylor_green_velocity,
 )
 from pysph_lite.cli import main
-from pysph_lite.density.renormalised import RenormalisedContinuity
+from pysph_lite.density.renormalised import RenormalisedContinuity, renormalisation_matrix
 from pysph_lite.runner import run_case
 
 
@@ -88,7 +88,9 @@ def lattice_operator_error(n: int, h_factor: float) -> float:
 
 def test_lattice_operator_error_behind_the_validation_tolerance():
     # TaylorGreenCase.validation() cites this: 0.6 % at 50² with h = 1.3 Δx.
-    assert abs(lattice_operator_error(50, 1.3)) == pytest.approx(0.006, abs=0.001)
+    assert lattice_operator_error(50, 1.3) == pytest.approx(0.006, abs=0.001)
+    # ... and 1.05 % as dx -> 0 at fixed h/dx: the floor that resolution does not remove
+    assert lattice_operator_error(1000, 1.3) == pytest.approx(0.0105, abs=0.0005)
     # and at the CI resolution below
     assert abs(lattice_operator_error(20, 1.3)) < 0.02
 
@@ -196,25 +198,34 @@ def test_background_pressure_needs_an_eos_that_has_one():
         TaylorGreenCase(nx=16, eos="isothermal", p_background=1.0).build()
 
 
-def test_renormalised_divergence_is_exact_for_linear_flow():
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_renormalised_divergence_is_exact_for_linear_flow(dim):
     """On a disordered open cloud -- edge particles included, whose support is half empty --
     the renormalised divergence of a linear field is exact; the plain one is not."""
     rng = np.random.default_rng(7)
-    n, dx = 12, 0.1
-    g = (np.stack(np.meshgrid(np.arange(n), np.arange(n)), -1).reshape(-1, 2) + 0.5) * dx
+    n, dx = {1: 30, 2: 12, 3: 6}[dim], 0.1
+    axes = np.meshgrid(*[np.arange(n)] * dim, indexing="ij")
+    g = (np.stack(axes, -1).reshape(-1, dim) + 0.5) * dx
     x = g + rng.uniform(-0.2, 0.2, g.shape) * dx
-    A = np.array([[0.7, -1.3], [0.4, 0.5]])  # trace 1.2
+    A = rng.normal(0.0, 1.0, (dim, dim))
     v = x @ A.T
     rho = np.full(len(x), 1000.0)
-    p = Particles(x=x, v=v, m=rho * dx * dx, rho=rho, fluid=np.ones(len(x), bool))
+    p = Particles(x=x, v=v, m=rho * dx**dim, rho=rho, fluid=np.ones(len(x), bool))
 
     def rate(density):
-        sim = Simulation(particles=p, kernel=registry.create("kernels", "cubic_spline", dim=2),
+        sim = Simulation(particles=p, kernel=registry.create("kernels", "cubic_spline", dim=dim),
                          h=1.3 * dx, eos=registry.create("eos", "linear", c=1.0, rho0=1000.0),
                          density=density, integrator=registry.create("integrators", "leapfrog"))
-        return sim.accelerations().drhodt
+        return sim.accelerations().drhodt, np.linalg.det(renormalisation_matrix(
+            sim.last_evaluation))
 
     exact = -rho * np.trace(A)
-    assert np.allclose(rate(RenormalisedContinuity()), exact, rtol=1e-10, atol=0)
-    assert np.abs(rate(registry.create("density", "continuity")) - exact).max() > 0.1 * abs(
-        exact[0])
+    scale = 1000.0 * np.abs(A).max()
+    renormalised, det = rate(RenormalisedContinuity())
+    ok = det >= RenormalisedContinuity().min_det
+    # In 1-D and 2-D every particle qualifies, edges included; in a 6³ cube the corners'
+    # octant-only support leaves det B below the threshold, and those fall back.
+    assert ok.all() if dim < 3 else ok.mean() > 0.6
+    assert np.allclose(renormalised[ok], exact[ok], rtol=0, atol=1e-10 * scale)
+    plain, _ = rate(registry.create("density", "continuity"))
+    assert np.abs(plain - exact).max() > 0.1 * scale

@@ -298,16 +298,16 @@ class TaylorGreenCase(Case):
         the end time, its tolerance (relative) and why that tolerance.
         """
         why_decay = (
-            "On the initial 50² lattice the SPH viscous operator (Morris, cubic spline, "
-            "h = 1.3 Δx) damps the Taylor-Green mode 0.6 % faster than ν|k|² (its lattice "
-            "sum, computed in tests/test_taylor_green.py); particle disorder under shifting "
-            "at most doubles the operator error, so 2 % leaves room for that and for the "
-            "O(Ma²) compressibility, while a run whose particles lose their order is off by "
-            "more than 50 %.")
+            "The semi-discrete damping of the Taylor-Green mode by the Morris viscous "
+            "operator (cubic spline, h = 1.3 dx) on the regular lattice is 0.6 % too strong "
+            "at 50² and tends to 1.05 % as dx -> 0 at fixed h/dx (the kernel's lattice-sum "
+            "error; tests/test_taylor_green.py computes it). 2 % is twice that floor, room "
+            "for the disorder the shifting leaves and O(Ma²) compressibility; a run whose "
+            "particles lose their order is off by more than 50 % at t = 0.2.")
         why_l1 = (
-            "A decay-rate error δ alone gives an amplitude error |b| t δ = 1.6 δ at t = 2; "
-            "with δ up to 2 % that is 3.2 %, plus a few tenths of a percent of particle "
-            "noise: 4 %.")
+            "A decay-rate error δ alone gives an amplitude error |b| t δ = 1.6 δ at t = 2, "
+            "3.2 % for δ = 2 %; 4 % adds some room for the velocity noise of the "
+            "particle set.")
         return [
             {"preset": "default", "params": {"nx": 50}, "t_end": 2.0, "metric": "decay",
              "tolerance": 0.02, "why": why_decay},

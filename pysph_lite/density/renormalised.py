@@ -58,10 +58,18 @@ class RenormalisedContinuity(DensityScheme):
         d = p.dim
         B = renormalisation_matrix(ctx)
         G = velocity_gradient(ctx)  # G[a, k, l] ≈ Σ_m B[a, k, m] ∂v_l/∂x_m
-        bad = ~(np.linalg.det(B) >= self.min_det)
-        B[bad] = np.eye(d)
-        grad_v = np.linalg.solve(B, G)
-        return -p.rho * np.trace(grad_v, axis1=1, axis2=2)
+        if d == 2:
+            # tr(B⁻¹G) in closed form: batched LAPACK on 2 × 2 matrices costs more than the sums.
+            det = B[:, 0, 0] * B[:, 1, 1] - B[:, 0, 1] * B[:, 1, 0]
+            ok = det >= self.min_det
+            num = (B[:, 1, 1] * G[:, 0, 0] - B[:, 0, 1] * G[:, 1, 0]
+                   - B[:, 1, 0] * G[:, 0, 1] + B[:, 0, 0] * G[:, 1, 1])
+            div = np.where(ok, num / np.where(ok, det, 1.0), G[:, 0, 0] + G[:, 1, 1])
+        else:
+            ok = np.linalg.det(B) >= self.min_det
+            B[~ok] = np.eye(d)
+            div = np.trace(np.linalg.solve(B, G), axis1=1, axis2=2)
+        return -p.rho * div
 
 
 __all__ = ["RenormalisedContinuity", "renormalisation_matrix"]
