@@ -300,7 +300,7 @@ class Simulation:
             for bc in self.boundaries:
                 bc.set_velocity(ctx)
             u += xsph_correction(ctx, self.xsph)
-        if self._shift is not None:
+        if self.shifting is not None and self._shift is not None:
             u += self._shift
         u[~p.fluid] = 0.0
         for bc in self.boundaries:

@@ -67,7 +67,8 @@ def directional_derivative(ctx: Evaluation, du: np.ndarray, f: np.ndarray) -> np
     w_i = vol[j] * s_i
     w_j = vol[i] * s_j
     diff = pairs.difference(f)  # f_i - f_j, (P,) or (k, P)
-    # i receives (f_j - f_i) w_i = -diff w_i; j receives (f_i - f_j)(-s_j) vol_i = -diff w_j.
+    # i receives V_j (f_j - f_i)(δu_i·g) = -diff w_i;
+    # j receives V_i (f_i - f_j)(δu_j·(-g)) = -diff w_j.
     return -pairs.sum(diff * w_i, diff * w_j)
 
 
