@@ -162,6 +162,10 @@ def test_initial_state_is_the_exact_solution():
     assert np.allclose(p.v, case.exact_velocity(p.x, 0.0))
     # density from the exact pressure through the EOS; every particle starts with volume Δx²
     assert np.allclose(sim.eos.pressure(p.rho), case.exact_pressure(p.x, 0.0))
+    # the same for an EOS whose pressure at ρ0 is not zero
+    iso = TaylorGreenCase(nx=16, eos="isothermal").build()
+    assert np.allclose(iso.eos.pressure(iso.particles.rho) - iso.eos.pressure(1.0),
+                       case.exact_pressure(iso.particles.x, 0.0))
     assert np.allclose(p.m / p.rho, case.spacing**2)
     assert case.errors(sim) == {"decay": 0.0, "l1": 0.0}
     assert np.all((p.x >= 0) & (p.x < 1))

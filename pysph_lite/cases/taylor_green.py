@@ -17,7 +17,7 @@ makes this case a test of particle shifting.
 
 The fluid is weakly compressible: the EOS (default ``p = c²(ρ - ρ0)``,
 ``c = 10 U``, so density varies by about Ma² = 1 %) and an initial density
-consistent with the exact pressure, ``ρ_a = EOS⁻¹(p(x_a, 0))``, with masses
+consistent with the exact pressure, ``ρ_a = EOS⁻¹(p_EOS(ρ0) + p(x_a, 0))``, with masses
 ``m_a = ρ_a Δx²`` so that every particle starts with volume ``Δx²``.
 
 Metrics (reported at each report time ``t``; both relative)
@@ -243,8 +243,10 @@ class TaylorGreenCase(Case):
         x = self.positions()
         n = len(x)
         v = self.exact_velocity(x, 0.0)
-        # Density from the exact pressure (the EOS inverse), volumes Δx².
-        rho = np.asarray(eos.density(self.exact_pressure(x, 0.0) + self.p_background))
+        # Density from the exact pressure about the EOS's pressure at ρ0 (its inverse),
+        # volumes Δx².
+        p0 = float(eos.pressure(np.array(self.rho0)))
+        rho = np.asarray(eos.density(self.exact_pressure(x, 0.0) + p0))
         particles = Particles(x=x, v=v, m=rho * d * d, rho=rho, fluid=np.ones(n, bool))
         shift_name = self.choice("shifting")
         shifting = None if shift_name in (None, "none") else registry.create("shifting",
