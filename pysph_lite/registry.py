@@ -1,8 +1,8 @@
 """The component registry, fed by Python entry points.
 
 Every pluggable component -- kernels, equations of state, density schemes,
-viscosity models, boundary conditions, integrators, cases and kernel
-corrections -- is found
+viscosity models, boundary conditions, integrators, cases, kernel
+corrections and particle-shifting techniques -- is found
 through an entry-point group ``pysph_lite.<group>``. The built-ins register
 through pysph_lite's own ``pyproject.toml``, exactly as a third-party plugin
 does through its own, so there is one path for both.
@@ -53,6 +53,7 @@ def _base_classes() -> dict[str, type]:
     from .eos.base import EquationOfState
     from .integrators.base import Integrator
     from .kernels.base import Kernel
+    from .shifting.base import ParticleShifting
     from .viscosity.base import ViscosityModel
 
     return {
@@ -64,6 +65,7 @@ def _base_classes() -> dict[str, type]:
         "integrators": Integrator,
         "cases": Case,
         "corrections": KernelCorrection,
+        "shifting": ParticleShifting,
     }
 
 
@@ -71,6 +73,7 @@ def _base_classes() -> dict[str, type]:
 GROUPS: tuple[str, ...] = (
     "kernels", "eos", "density", "viscosity", "boundaries", "integrators", "cases",
     "corrections",
+    "shifting",
 )
 
 

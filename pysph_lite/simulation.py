@@ -10,9 +10,14 @@ One force evaluation (called by the integrator, see
 4. pressure from the equation of state (eq. 19) for every particle, then the
    boundaries' ``set_pressure``;
 5. acceleration: pressure term of eq. (12), the viscous term (eq. 12-13 or
-   another model), and the body force on the fluid.
+   another model), and the body force on the fluid;
+6. particle shifting (optional, :mod:`pysph_lite.shifting`): the shift
+   velocity δu from this evaluation's pairs and, if the shifting corrects
+   the fields, ``(δu·∇)v`` added to the acceleration and ``(δu·∇)ρ`` to an
+   integrated density rate.
 
-The drift velocity adds the XSPH correction (eq. 20) to the fluid velocity.
+The drift velocity adds the XSPH correction (eq. 20) and the shift velocity
+δu of step 6 to the fluid velocity.
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from .kernels.base import Kernel
 from .neighbours import Box, NeighbourSearch
 from .pairs import Pairs, PairTopology
 from .particles import Particles
+from .shifting.base import ParticleShifting
 from .validators import (
     int_at_least,
     non_negative,
@@ -136,6 +142,8 @@ class Simulation:
         Fluid densities outside ``[lo, hi] · ρ0`` stop the run (None: no check).
     check_every:
         Check the fields for NaN/Inf and the density band every this many steps.
+    shifting:
+        Particle-shifting technique (None: particles move with the fluid).
     backend:
         ``"numpy"``, ``"numba"`` (the compiled fast path, :mod:`pysph_lite.fast`;
         an error if a component has none) or ``"auto"`` (numba when installed
@@ -171,6 +179,9 @@ class Simulation:
     skin: float = attrs.field(default=0.2, validator=non_negative)
     density_band: tuple[float, float] | None = (0.5, 2.0)
     check_every: int = attrs.field(default=1)
+    shifting: ParticleShifting | None = attrs.field(
+        default=None, validator=_instance_of(ParticleShifting, "a particle-shifting technique",
+                                             optional=True))
     backend: str = attrs.field(default="auto", validator=one_of(("auto", "numpy", "numba")))
     threads: int = attrs.field(default=1, validator=int_at_least(1))
     bounds: np.ndarray | None = attrs.field(default=None, kw_only=True)
@@ -187,6 +198,7 @@ class Simulation:
     _fluid_idx: np.ndarray = attrs.field(init=False, repr=False)
     #: Positions of the latest force evaluation (a later wrap may have moved particles).
     _ctx_x: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
+    _shift: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
 
     def __attrs_post_init__(self) -> None:
         d = self.particles.dim
@@ -383,6 +395,13 @@ class Simulation:
         if self.viscosity is not None:
             a += self.viscosity.acceleration(ctx)
         a[p.fluid] += self.body_force
+        if self.shifting is not None:
+            self._shift = self.shifting.velocity(ctx)
+            if self.shifting.correct:
+                dv, drho = self.shifting.correction(ctx, self._shift, drhodt is not None)
+                a += dv
+                if drhodt is not None and drho is not None:
+                    drhodt[p.fluid] += drho[p.fluid]
         a[~p.fluid] = 0.0
         self._ctx = ctx
         self._ctx_x = p.x.copy()
@@ -390,7 +409,8 @@ class Simulation:
         return self._rates
 
     def drift_velocity(self, state: Particles | None = None) -> np.ndarray:
-        """Velocity with which positions move: v + XSPH (eq. 20) for fluid, prescribed for walls."""
+        """Velocity with which positions move: v + XSPH (eq. 20) + shift for fluid, prescribed
+        for walls."""
         if self._ctx is None:
             self.accelerations()
         ctx = self._ctx
@@ -404,6 +424,8 @@ class Simulation:
                 self._fast.xsph(u)
             else:
                 u += xsph_correction(ctx, self.xsph)
+        if self.shifting is not None and self._shift is not None:
+            u += self._shift
         u[~p.fluid] = 0.0
         for bc in self.boundaries:
             moving = bc.drift_velocity(p)
@@ -578,6 +600,8 @@ class Simulation:
             # geometry before its next evaluation (velocity Verlet): keep where it was.
             out["evaluation/x"] = self._ctx_x.copy()
             out["evaluation/t"] = np.array(self._ctx.t, dtype=np.float64)
+            if self._shift is not None:
+                out["evaluation/shift"] = self._shift.copy()
         for key, val in self.integrator.state_dict().items():
             out[f"integrator/{key}"] = np.array(val, copy=True)
         for key, val in self.neighbours.state_dict().items():
@@ -628,6 +652,8 @@ class Simulation:
                           else PairTopology(nb.i, nb.j, p.n, p.m))
         self._ctx = self._ctx_x = None
         self._rates = None
+        self._shift = (np.array(data["evaluation/shift"], dtype=float)
+                       if "evaluation/shift" in data else None)
         if ("evaluation/x" in data and self._fast is not None
                 and self._fast.neighbours.start is not None):
             x_now = p.x.copy()
