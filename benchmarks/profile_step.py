@@ -44,7 +44,7 @@ def profile_fast(preset: str, ny: int, nx: int) -> None:
     fe = sim._fast
     p, nb_ = sim.particles, fe.neighbours
     L = fe._loops
-    pair = (nb_.start, fe._end, fe._act)
+    pair = (fe._beg, fe._end, fe._act)
     n = p.n
     print(f"fast path, preset {preset}: {p.n_fluid} fluid + {n - p.n_fluid} virtual particles, "
           f"{nb_.nbr.size} candidate pairs, {int((fe._end - nb_.start[:-1]).sum())} active")
@@ -65,7 +65,7 @@ def profile_fast(preset: str, ny: int, nx: int) -> None:
     if isinstance(visc, StrainRateViscosity):
         G = np.zeros((n, d, d))
         rows.append(("velocity gradient pass", best_time(
-            L.velocity_gradient, 0, n, *pair, fe._G, p.v, p.m, p.rho, G)))
+            L.velocity_gradient, 0, n, *pair, fe._G, p.v, p.m / p.rho, G)))
         tau = np.empty_like(G)
         loops.viscous_stress(G, visc.mu, visc.trace_factor, p.rho, tau)
         mode = 1
@@ -78,7 +78,7 @@ def profile_fast(preset: str, ny: int, nx: int) -> None:
         a)))
     u = p.v.copy()
     rows.append(("XSPH pass", best_time(
-        L.xsph, 0, n, *pair, fe._W, p.v, p.m, p.rho, 0.3, u)))
+        L.xsph, 0, n, *pair, fe._W, p.v, 0.3 * p.m / p.rho, u)))
     rows.append(("stability limits", best_time(sim.stability_limits)))
     rows.append(("state check", best_time(sim.check_state)))
     rows.append(("whole force evaluation", best_time(sim.accelerations)))

@@ -76,6 +76,9 @@ class NeighbourSearch:
     cutoff: float = attrs.field(validator=positive)
     skin: float = attrs.field(validator=non_negative)
     box: Box | None = None
+    #: Per particle: a group number >= 0, or -1; pairs of two particles of the same
+    #: group are left out of the list (None: keep every pair).
+    group: np.ndarray | None = None
     builds: int = attrs.field(default=0, init=False)
     i: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
     j: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
@@ -142,6 +145,10 @@ class NeighbourSearch:
         """Build the candidate list for ``x`` (inside the periodic cell)."""
         tree = self._tree(x)
         pairs = tree.query_pairs(self.cutoff + self.skin, output_type="ndarray")
+        if self.group is not None:
+            # pairs inside one group of virtual particles contribute nothing (see Simulation)
+            gi, gj = self.group[pairs[:, 0]], self.group[pairs[:, 1]]
+            pairs = pairs[(gi < 0) | (gi != gj)]
         # Sorting by (i, j) keeps the sparse sums cache-friendly.
         order = np.lexsort((pairs[:, 1], pairs[:, 0]))
         self.i = np.ascontiguousarray(pairs[order, 0], dtype=np.intp)

@@ -196,6 +196,8 @@ class Simulation:
     _topology: PairTopology | None = attrs.field(default=None, init=False, repr=False)
     _fast: Any = attrs.field(default=None, init=False, repr=False)
     _fluid_idx: np.ndarray = attrs.field(init=False, repr=False)
+    _virtual_idx: np.ndarray = attrs.field(init=False, repr=False)
+    _group: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
     #: Positions of the latest force evaluation (a later wrap may have moved particles).
     _ctx_x: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
     _shift: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
@@ -235,6 +237,7 @@ class Simulation:
             self.density_band = (lo, hi)
         self._check_duplicates()
         self._fluid_idx = np.flatnonzero(self.particles.fluid)
+        self._virtual_idx = np.flatnonzero(~self.particles.fluid)
         lo, length = np.zeros(d), np.zeros(d)
         for bc in self.boundaries:
             bc.prepare(self.particles)
@@ -246,7 +249,9 @@ class Simulation:
                     lo[a], length[a] = b.lo[a], b.length[a]
         self.box = Box(lo, length)
         self._check_bounds()
-        self.neighbours = NeighbourSearch(self.kernel.radius(self.h), self.skin * self.h, self.box)
+        self._group = self._pair_groups()
+        self.neighbours = NeighbourSearch(self.kernel.radius(self.h), self.skin * self.h, self.box,
+                                          self._group)
         self._fast = self._fast_evaluator()
         reach = self.kernel.radius(self.h) + self.skin * self.h
         for a in np.flatnonzero(self.box.periodic):
@@ -293,6 +298,15 @@ class Simulation:
             raise ConfigurationError(
                 f"fluid particle(s) {outside[:10].tolist()} start outside Simulation.bounds "
                 f"{b.tolist()} (e.g. x = {x[outside[0]].tolist()})")
+
+    def _pair_groups(self) -> np.ndarray | None:
+        """Group numbers whose internal pairs the neighbour lists may leave out (or None)."""
+        group = np.full(self.particles.n, -1, dtype=np.int64)
+        for k, bc in enumerate(self.boundaries):
+            idx = getattr(bc, "indices", None)
+            if not type(bc).virtual_pairs and idx is not None:
+                group[np.asarray(idx)] = k
+        return group if (group >= 0).any() else None
 
     def _fast_evaluator(self) -> Any:
         if self.backend == "numpy":
@@ -394,7 +408,7 @@ class Simulation:
         a = pressure_acceleration(ctx)
         if self.viscosity is not None:
             a += self.viscosity.acceleration(ctx)
-        a[p.fluid] += self.body_force
+        a += self.body_force  # the virtual particles' rows are zeroed below
         if self.shifting is not None:
             self._shift = self.shifting.velocity(ctx)
             if self.shifting.correct:
@@ -402,7 +416,7 @@ class Simulation:
                 a += dv
                 if drhodt is not None and drho is not None:
                     drhodt[p.fluid] += drho[p.fluid]
-        a[~p.fluid] = 0.0
+        a[self._virtual_idx] = 0.0
         self._ctx = ctx
         self._ctx_x = p.x.copy()
         self._rates = Rates(a, drhodt)
@@ -426,10 +440,10 @@ class Simulation:
                 u += xsph_correction(ctx, self.xsph)
         if self.shifting is not None and self._shift is not None:
             u += self._shift
-        u[~p.fluid] = 0.0
+        u[self._virtual_idx] = 0.0
         for bc in self.boundaries:
             moving = bc.drift_velocity(p)
-            if moving is not None:
+            if moving is not None and np.any(moving[1]):
                 u[moving[0]] = moving[1]
         return u
 
@@ -440,7 +454,10 @@ class Simulation:
         fl = self._fluid_idx
         rho_f = p.rho.take(fl)
         c = float(np.max(self.eos.sound_speed(rho_f)))
-        vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", p.v, p.v).take(fl))))
+        if self._fast is not None:
+            vmax = math.sqrt(self._fast.max_speed2())
+        else:
+            vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", p.v, p.v).take(fl))))
         limits = {"cfl": self.cfl * self.h / (c + vmax) if c + vmax > 0 else math.inf}
         if self.viscosity is not None:
             nu = self.viscosity.max_kinematic(rho_f)
@@ -538,6 +555,8 @@ class Simulation:
     def check_state(self) -> None:
         """Raise :class:`SimulationDiverged` on NaN/Inf or a density outside the band."""
         p = self.particles
+        if self._fast is not None and self._fast.screen():
+            return
         # Quick screen: a sum is finite when every term is (barring overflow, which
         # the detailed check below then clears).
         if all(math.isfinite(float(getattr(p, f).sum())) for f in ("x", "v", "rho", "p")):

@@ -49,6 +49,12 @@ class BoundaryCondition(ABC):
 
     #: Whether the hooks read ``ctx.pairs`` (the numpy path's pair geometry).
     uses_pairs: ClassVar[bool] = True
+    #: Whether pairs of two of this boundary's own virtual particles can change any
+    #: result. False lets the neighbour lists leave them out (for walls whose
+    #: virtual particles all share one velocity, or get their velocity gradient,
+    #: density and pressure from the fluid alone). Boundaries that own particles
+    #: list them in an ``indices`` attribute.
+    virtual_pairs: ClassVar[bool] = True
 
     @abstractmethod
     def prepare(self, particles: Particles) -> None:
@@ -74,7 +80,10 @@ class BoundaryCondition(ABC):
         """Replace rows of ``G[a, k, l] = ∂v_l/∂x_k`` (N, d, d) for owned particles."""
 
     def drift_velocity(self, particles: Particles) -> tuple[np.ndarray, np.ndarray] | None:
-        """``(indices, velocities)`` with which owned virtual particles move, or None."""
+        """``(indices, velocities)`` with which owned virtual particles move, or None.
+
+        ``velocities`` is (len(indices), d) or one (d,) velocity for all of them.
+        """
         return None
 
     def state_dict(self) -> dict[str, np.ndarray]:

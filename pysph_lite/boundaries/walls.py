@@ -107,7 +107,7 @@ class WallBoundary(BoundaryCondition):
 
     def drift_velocity(self, particles: Particles) -> tuple[np.ndarray, np.ndarray]:
         assert self.velocity is not None
-        return self.indices, np.broadcast_to(self.velocity, (self.indices.size, particles.dim))
+        return self.indices, self.velocity
 
 
 @attrs.define(eq=False)
@@ -116,8 +116,11 @@ class FixedWall(WallBoundary):
 
     The virtual particles' pressure is what the EOS gives for that density;
     with a strain-rate viscosity their strain rate comes from eq. (13) like
-    any other particle's.
+    any other particle's (pairs of two virtual particles, at one velocity,
+    add exactly nothing to it, so the neighbour lists leave them out).
     """
+
+    virtual_pairs = False
 
     _rho: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
 
@@ -290,6 +293,8 @@ class ExtrapolatedWall(WallBoundary):
 
     #: Its fit and ghost sums have compiled versions (:mod:`pysph_lite.fast.walls`).
     fast_native = True
+    #: Velocity gradient, pressure and density of the virtual particles come from the fit.
+    virtual_pairs = False
 
     surface_points: np.ndarray = attrs.field(kw_only=True, converter=_points)
     order: int = attrs.field(default=2, kw_only=True, validator=one_of((1, 2)))

@@ -25,12 +25,12 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 
-def _tree_half_list(x: np.ndarray, box_lo: np.ndarray, box_len: np.ndarray, radius: float
-                    ) -> tuple[np.ndarray, np.ndarray]:
+def _tree_half_list(x: np.ndarray, box_lo: np.ndarray, box_len: np.ndarray, radius: float,
+                    group: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """CSR half list (j > i) from scipy's k-d tree, for boxes too small for the cell list."""
     from ..neighbours import Box, NeighbourSearch
 
-    search = NeighbourSearch(radius, 0.0, Box(box_lo.copy(), box_len.copy()))
+    search = NeighbourSearch(radius, 0.0, Box(box_lo.copy(), box_len.copy()), group)
     search.build(x)
     assert search.i is not None and search.j is not None
     start = np.zeros(x.shape[0] + 1, dtype=np.int64)
@@ -46,6 +46,8 @@ class CellListNeighbours:
     skin: float
     box_lo: np.ndarray
     box_len: np.ndarray
+    #: see :class:`~pysph_lite.neighbours.NeighbourSearch` ``group`` (None: all pairs)
+    group: np.ndarray | None = None
     builds: int = 0
     start: np.ndarray | None = None
     nbr: np.ndarray | None = None
@@ -97,10 +99,12 @@ class CellListNeighbours:
                 size[k] = radius
         if np.any(periodic & (ncell < 3)):
             # Too few cells across a period for the 27-cell stencil: use the k-d tree.
-            self.start, self.nbr = _tree_half_list(x, self.box_lo, self.box_len, radius)
+            self.start, self.nbr = _tree_half_list(x, self.box_lo, self.box_len, radius,
+                                                   self.group)
         else:
+            group = self.group if self.group is not None else np.full(x.shape[0], -1, np.int64)
             self.start, self.nbr = loops.half_list(
-                x, lo, size, ncell, periodic, self.box_lo, self.box_len, radius)
+                x, lo, size, ncell, periodic, self.box_lo, self.box_len, radius, group)
         self._x_ref = x.copy()
         self.builds += 1
 
@@ -120,6 +124,7 @@ class FastEvaluator:
     _F: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0))
     _G: np.ndarray = attrs.field(init=False, factory=lambda: np.empty((0, 0)))
     _act: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.int32))
+    _beg: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.int64))
     _end: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.int64))
     _bounds: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros(2, np.int64))
     _ctx: Evaluation | None = attrs.field(default=None, init=False)
@@ -135,7 +140,8 @@ class FastEvaluator:
     def __attrs_post_init__(self) -> None:
         sim = self.sim
         self.neighbours = CellListNeighbours(
-            sim.kernel.radius(sim.h), sim.skin * sim.h, sim.box.lo.copy(), sim.box.length.copy())
+            sim.kernel.radius(sim.h), sim.skin * sim.h, sim.box.lo.copy(), sim.box.length.copy(),
+            sim._group)
         k = sim.kernel
         d = sim.particles.dim
         kid = kernel_id(type(k))
@@ -200,6 +206,7 @@ class FastEvaluator:
         self._F = np.empty(P if keep_F else 1)
         self._G = np.empty((sim.particles.dim, P))
         self._act = np.empty(P, dtype=nb_.nbr.dtype)
+        self._beg = np.empty(sim.particles.n, dtype=np.int64)
         self._end = np.empty(sim.particles.n, dtype=np.int64)
         threads = self.threads if self._parallel else 1
         self._bounds = chunk_bounds(nb_.start, threads)
@@ -224,7 +231,7 @@ class FastEvaluator:
             s_w = k.sigma / h**k.dim
             keep_F = self._F.size == self._W.size
             args = (p.x, nb_.start, nb_.nbr, nb_.box_len, 1.0 / h, s_w, s_w / h, k.radius(h) ** 2,
-                    p.m, self._W, self._F, self._G, self._act, self._end, keep_F)
+                    p.m, self._W, self._F, self._G, self._act, self._beg, self._end, keep_F)
             if self._parallel:
                 bufs = np.empty((self._bounds.size - 1, p.n))
                 threads_mod.geometry_density(self._kid, self._bounds, *args, bufs)
@@ -238,8 +245,9 @@ class FastEvaluator:
             W, dWdr = k.evaluate(r, h)
             loops.geometry_numpy_kernel(p.x, nb_.start, nb_.nbr, nb_.box_len, r,
                                         np.ascontiguousarray(W), np.ascontiguousarray(dWdr),
-                                        self._W, self._F, self._G, self._act, self._end)
-            loops.mass_sum_W(nb_.start, self._end, self._act, p.m, self._W, rho_sum)
+                                        self._W, self._F, self._G, self._act, self._beg,
+                                        self._end)
+            loops.mass_sum_W(self._beg, self._end, self._act, p.m, self._W, rho_sum)
         return rho_sum
 
     def accelerations(self) -> Rates:
@@ -247,7 +255,6 @@ class FastEvaluator:
         sim = self.sim
         p = sim.particles
         self._update_neighbours()
-        start = self.neighbours.start
         ctx = Evaluation(p, None, sim.kernel, sim.h, sim.t, sim.body_force, sim.eos, sim.box,
                          sim.boundaries, fast=True)
         for bc in sim.boundaries:
@@ -255,7 +262,7 @@ class FastEvaluator:
         for bc in sim.boundaries:
             bc.set_velocity(ctx)
         rho_sum = self._kernel_values()
-        pair = (start, self._end, self._act)
+        pair = (self._beg, self._end, self._act)
         drhodt = None
         if isinstance(sim.density, ContinuityDensity):
             drhodt = np.zeros(p.n)
@@ -272,7 +279,7 @@ class FastEvaluator:
         mode, mu2, eta2 = 0, 0.0, 0.0
         if isinstance(visc, StrainRateViscosity):
             G = np.zeros((p.n, d, d))
-            self._run("velocity_gradient", (*pair, self._G, p.v, p.m, p.rho), G)
+            self._run("velocity_gradient", (*pair, self._G, p.v, p.m / p.rho), G)
             for bc in sim.boundaries:
                 bc.set_velocity_gradient(ctx, G)
             tau = np.empty_like(G)
@@ -284,7 +291,7 @@ class FastEvaluator:
         prho2 = p.p / (p.rho * p.rho)
         self._run("momentum", (*pair, self._F, self._G, p.v, p.m, p.rho, prho2, tau, mode, mu2,
                                eta2), a)
-        a[self._fluid] += sim.body_force
+        a += sim.body_force  # the virtual particles' rows are zeroed next
         a[self._virtual] = 0.0
         self._ctx = ctx
         return Rates(a, drhodt)
@@ -293,8 +300,29 @@ class FastEvaluator:
         """Add the XSPH correction (eq. 20) to ``u`` (holding v), using the cached kernel values."""
         sim = self.sim
         p = sim.particles
-        self._run("xsph", (self.neighbours.start, self._end, self._act, self._W, p.v, p.m, p.rho,
-                           sim.xsph), u)
+        self._run("xsph", (self._beg, self._end, self._act, self._W, p.v,
+                           sim.xsph * p.m / p.rho), u)
+
+    def screen(self) -> bool:
+        """True if the fluid is finite, in the density band and in bounds (one compiled pass)."""
+        sim = self.sim
+        p = sim.particles
+        d = p.dim
+        lo = np.full(d, -np.inf)
+        hi = np.full(d, np.inf)
+        if sim.bounds is not None:
+            open_axes = ~sim.box.periodic
+            lo[open_axes] = sim.bounds[0][open_axes]
+            hi[open_axes] = sim.bounds[1][open_axes]
+        rho_lo, rho_hi = -np.inf, np.inf
+        if sim.density_band is not None:
+            rho_lo = sim.density_band[0] * sim.eos.rho0
+            rho_hi = sim.density_band[1] * sim.eos.rho0
+        return bool(loops.screen(p.x, p.v, p.rho, p.p, self._fluid, rho_lo, rho_hi, lo, hi))
+
+    def max_speed2(self) -> float:
+        """Largest |v|² over the fluid, m²/s²."""
+        return float(loops.max_speed2(self.sim.particles.v, self._fluid))
 
     @property
     def last_evaluation(self) -> Evaluation | None:

@@ -78,8 +78,11 @@ def _linear(c, ncell):
 
 
 @_jit
-def half_list(x, lo, size, ncell, periodic, box_lo, box_len, radius):
-    """CSR half neighbour list: (start (N+1,), nbr) of pairs j > i with |x_i - x_j| < radius."""
+def half_list(x, lo, size, ncell, periodic, box_lo, box_len, radius, group):
+    """CSR half neighbour list: (start (N+1,), nbr) of pairs j > i with |x_i - x_j| < radius.
+
+    Pairs of two particles with the same ``group`` number >= 0 are left out.
+    """
     n, d = x.shape
     coords = np.empty((n, d), dtype=np.int64)
     _cell_coords(x, lo, size, ncell, periodic, box_lo, box_len, coords)
@@ -135,7 +138,7 @@ def half_list(x, lo, size, ncell, periodic, box_lo, box_len, radius):
                 cell = _linear(cc, ncell)
                 for q in range(count[cell], count[cell + 1]):
                     j = order[q]
-                    if j <= i:
+                    if j <= i or (group[i] >= 0 and group[i] == group[j]):
                         continue
                     if _separation(x, i, j, box_len, dx) < r2max:
                         if sweep == 0:
@@ -157,6 +160,39 @@ def half_list(x, lo, size, ncell, periodic, box_lo, box_len, radius):
 
 
 @_jit
+def screen(x, v, rho, p, fluid, rho_lo, rho_hi, lo, hi):
+    """True if every fluid particle is finite, inside [lo, hi] and in the density band.
+
+    A quick test for the common case; the simulation's detailed check names
+    the offenders when it is False.
+    """
+    d = x.shape[1]
+    for a in range(fluid.shape[0]):
+        i = fluid[a]
+        r = rho[i]
+        if not (r >= rho_lo and r <= rho_hi and np.isfinite(p[i])):
+            return False
+        for k in range(d):
+            if not (x[i, k] >= lo[k] and x[i, k] <= hi[k] and np.isfinite(v[i, k])):
+                return False
+    return True
+
+
+@_jit
+def max_speed2(v, fluid):
+    """Largest |v|² over the fluid particles."""
+    d = v.shape[1]
+    worst = 0.0
+    for a in range(fluid.shape[0]):
+        s = 0.0
+        for k in range(d):
+            s += v[fluid[a], k] * v[fluid[a], k]
+        if s > worst:
+            worst = s
+    return worst
+
+
+@_jit
 def max_displacement2(x, x_ref):
     n, d = x.shape
     worst = 0.0
@@ -173,18 +209,19 @@ def max_displacement2(x, x_ref):
 # ---- kernel values and density -------------------------------------------------------
 @_jit
 def geometry_density(kid, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
-                     act, end, keep_F, rho_sum):
+                     act, beg, end, keep_F, rho_sum):
     """Active pairs (r < rc) with W, F = (dW/dr)/r and ∇W (d, P); adds Σ_b m_b W_ab.
 
     ``kid`` selects the compiled kernel shape (:mod:`pysph_lite.fast.kernels`); ``s_w = σ/h^d``,
     ``s_dw = σ/h^(d+1)``. Particle ``i``'s active partners go to
-    ``act[start[i]:end[i]]``, their kernel data to the same positions.
+    ``act[beg[i]:end[i]]``, their kernel data to the same positions.
     """
     d = x.shape[1]
     dx = np.empty(d)
     for i in range(lo, hi):
         acc = 0.0
         c = start[i]
+        beg[i] = c
         for p in range(start[i], start[i + 1]):
             j = nbr[p]
             r2 = _separation(x, i, j, box_len, dx)
@@ -192,7 +229,8 @@ def geometry_density(kid, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2,
                 r = np.sqrt(r2)
                 f, df = shape(kid, r * inv_h)
                 w = s_w * f
-                ff = s_dw * df / r if r > 0.0 else 0.0
+                # f'(0) = 0 for a smooth kernel, so coincident particles get F = 0
+                ff = s_dw * df / max(r, 1e-300)
                 W[c] = w
                 if keep_F:
                     F[c] = ff
@@ -207,12 +245,13 @@ def geometry_density(kid, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2,
 
 
 @_jit
-def geometry_numpy_kernel(x, start, nbr, box_len, r, Wc, dWdr, W, F, G, act, end):
+def geometry_numpy_kernel(x, start, nbr, box_len, r, Wc, dWdr, W, F, G, act, beg, end):
     """Active pairs from kernel values computed outside (``Wc``, ``dWdr`` at distances ``r``)."""
     n, d = x.shape
     dx = np.empty(d)
     for i in range(n):
         c = start[i]
+        beg[i] = c
         for p in range(start[i], start[i + 1]):
             j = nbr[p]
             _separation(x, i, j, box_len, dx)
@@ -238,12 +277,12 @@ def pair_distances(x, start, nbr, box_len, r_out):
 
 
 @_jit
-def mass_sum_W(start, end, act, m, W, rho_sum):
+def mass_sum_W(beg, end, act, m, W, rho_sum):
     """Adds Σ_b m_b W_ab from cached kernel values (without the self term)."""
-    n = start.shape[0] - 1
+    n = end.shape[0]
     for i in range(n):
         acc = 0.0
-        for p in range(start[i], end[i]):
+        for p in range(beg[i], end[i]):
             j = act[p]
             acc += m[j] * W[p]
             rho_sum[j] += m[i] * W[p]
@@ -251,12 +290,12 @@ def mass_sum_W(start, end, act, m, W, rho_sum):
 
 
 @_jit
-def continuity(lo, hi, start, end, act, G, v, m, out):
+def continuity(lo, hi, beg, end, act, G, v, m, out):
     """Adds dρ_a/dt = Σ_b m_b v_ab · ∇_a W_ab (density/builtin.py)."""
     d = v.shape[1]
     for i in range(lo, hi):
         acc = 0.0
-        for p in range(start[i], end[i]):
+        for p in range(beg[i], end[i]):
             j = act[p]
             s = 0.0
             for k in range(d):
@@ -268,17 +307,17 @@ def continuity(lo, hi, start, end, act, G, v, m, out):
 
 # ---- viscosity and momentum ----------------------------------------------------------
 @_jit
-def velocity_gradient(lo, hi, start, end, act, G, v, m, rho, out):
-    """Adds out[a, k, l] = Σ_b (m_b/ρ_b) (v_b - v_a)_l ∂_k W_ab (viscosity/builtin.py)."""
+def velocity_gradient(lo, hi, beg, end, act, G, v, V, out):
+    """Adds out[a, k, l] = Σ_b V_b (v_b - v_a)_l ∂_k W_ab, V = m/ρ (viscosity/builtin.py)."""
     d = v.shape[1]
     acc = np.empty((d, d))
     u = np.empty(d)
     for i in range(lo, hi):
-        Vi = m[i] / rho[i]
+        Vi = V[i]
         acc[:] = 0.0
-        for p in range(start[i], end[i]):
+        for p in range(beg[i], end[i]):
             j = act[p]
-            Vj = m[j] / rho[j]
+            Vj = V[j]
             for l_ in range(d):
                 u[l_] = v[j, l_] - v[i, l_]
             for k in range(d):
@@ -293,7 +332,7 @@ def velocity_gradient(lo, hi, start, end, act, G, v, m, rho, out):
 
 
 @_jit
-def momentum(lo, hi, start, end, act, F, G, v, m, rho, prho2, tau, mode, mu2, eta2, a):
+def momentum(lo, hi, beg, end, act, F, G, v, m, rho, prho2, tau, mode, mu2, eta2, a):
     """Adds the pressure term of eq. (12) plus the viscous term to ``a``.
 
     ``prho2 = p/ρ²``; ``mode`` 0: none; 1: strain rate with ``tau = μ ε/ρ²``
@@ -306,7 +345,7 @@ def momentum(lo, hi, start, end, act, F, G, v, m, rho, prho2, tau, mode, mu2, et
         pi = prho2[i]
         mi = m[i]
         acc[:] = 0.0
-        for pp in range(start[i], end[i]):
+        for pp in range(beg[i], end[i]):
             j = act[pp]
             coef = pi + prho2[j]
             for k in range(d):
@@ -335,17 +374,17 @@ def momentum(lo, hi, start, end, act, F, G, v, m, rho, prho2, tau, mode, mu2, et
 
 
 @_jit
-def xsph(lo, hi, start, end, act, W, v, m, rho, eps, u):
-    """Adds -ε Σ_b (m_b/ρ_b) v_ab W_ab (eq. 20) to ``u``."""
+def xsph(lo, hi, beg, end, act, W, v, eV, u):
+    """Adds -ε Σ_b (m_b/ρ_b) v_ab W_ab (eq. 20) to ``u``; ``eV = ε m/ρ``."""
     d = v.shape[1]
     acc = np.empty(d)
     for i in range(lo, hi):
-        Vi = eps * m[i] / rho[i]
+        Vi = eV[i]
         acc[:] = 0.0
-        for p in range(start[i], end[i]):
+        for p in range(beg[i], end[i]):
             j = act[p]
             w = W[p]
-            Vj = eps * m[j] / rho[j]
+            Vj = eV[j]
             for k in range(d):
                 t = (v[i, k] - v[j, k]) * w
                 acc[k] -= Vj * t

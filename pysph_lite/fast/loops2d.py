@@ -10,7 +10,7 @@ Every pass works on a range ``lo <= i < hi`` of particles and adds into the
 output arrays it is given, so that the same code runs serially (one range,
 the real outputs) or on several threads (one range and one private output
 buffer per thread, summed afterwards; see :mod:`pysph_lite.fast.threads`).
-The active partners of particle ``i`` are ``act[start[i]:end[i]]``.
+The active partners of particle ``i`` are ``act[beg[i]:end[i]]``.
 """
 
 from __future__ import annotations
@@ -26,18 +26,20 @@ _jit = nb.njit(cache=True, fastmath=FASTMATH, nogil=True)
 
 @_jit
 def geometry_density(kid, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
-                     act, end, keep_F, rho_sum):
-    """Active pairs (r < rc) of each row with W, F = (dW/dr)/r and ∇W.
+                     act, beg, end, keep_F, rho_sum):
+    """Active pairs (r < rc) of rows ``lo..hi`` with W, F = (dW/dr)/r and ∇W.
 
-    Particle ``i``'s active partners go to ``act[start[i]:end[i]]``, with
-    their kernel data at the same positions (F only if ``keep_F``: the Morris
-    term alone needs it). Adds Σ_b m_b W_ab (no self term) to ``rho_sum``.
+    The active partners of particle ``i`` go to ``act[beg[i]:end[i]]`` (the
+    front of its candidate row), with their kernel data at the same positions
+    (F only if ``keep_F``: the Morris term alone needs it). Adds Σ_b m_b W_ab
+    (no self term) to ``rho_sum``.
     """
     L0, L1 = box_len[0], box_len[1]
     for i in range(lo, hi):
         xi, yi, mi = x[i, 0], x[i, 1], m[i]
         acc = 0.0
         c = start[i]
+        beg[i] = c
         for p in range(start[i], start[i + 1]):
             j = nbr[p]
             dx = xi - x[j, 0]
@@ -57,7 +59,8 @@ def geometry_density(kid, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2,
                 r = np.sqrt(r2)
                 f, df = shape(kid, r * inv_h)
                 w = s_w * f
-                ff = s_dw * df / r if r > 0.0 else 0.0
+                # f'(0) = 0 for a smooth kernel, so coincident particles get F = 0
+                ff = s_dw * df / max(r, 1e-300)
                 W[c] = w
                 if keep_F:
                     F[c] = ff
@@ -72,12 +75,12 @@ def geometry_density(kid, lo, hi, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2,
 
 
 @_jit
-def continuity(lo, hi, start, end, act, G, v, m, out):
+def continuity(lo, hi, beg, end, act, G, v, m, out):
     """Adds dρ_a/dt = Σ_b m_b v_ab · ∇_a W_ab to ``out``."""
     for i in range(lo, hi):
         acc = 0.0
         mi, vxi, vyi = m[i], v[i, 0], v[i, 1]
-        for p in range(start[i], end[i]):
+        for p in range(beg[i], end[i]):
             j = act[p]
             s = (vxi - v[j, 0]) * G[0, p] + (vyi - v[j, 1]) * G[1, p]
             acc += m[j] * s
@@ -86,16 +89,16 @@ def continuity(lo, hi, start, end, act, G, v, m, out):
 
 
 @_jit
-def velocity_gradient(lo, hi, start, end, act, G, v, m, rho, out):
-    """Adds out[a, k, l] = Σ_b (m_b/ρ_b) (v_b - v_a)_l ∂_k W_ab."""
+def velocity_gradient(lo, hi, beg, end, act, G, v, V, out):
+    """Adds out[a, k, l] = Σ_b V_b (v_b - v_a)_l ∂_k W_ab, with volumes ``V = m/ρ``."""
     for i in range(lo, hi):
-        Vi, vxi, vyi = m[i] / rho[i], v[i, 0], v[i, 1]
+        Vi, vxi, vyi = V[i], v[i, 0], v[i, 1]
         a00 = a01 = a10 = a11 = 0.0
-        for p in range(start[i], end[i]):
+        for p in range(beg[i], end[i]):
             j = act[p]
             gx, gy = G[0, p], G[1, p]
             ux, uy = v[j, 0] - vxi, v[j, 1] - vyi
-            Vj = m[j] / rho[j]
+            Vj = V[j]
             a00 += Vj * (ux * gx)
             a01 += Vj * (uy * gx)
             a10 += Vj * (ux * gy)
@@ -111,7 +114,7 @@ def velocity_gradient(lo, hi, start, end, act, G, v, m, rho, out):
 
 
 @_jit
-def momentum(lo, hi, start, end, act, F, G, v, m, rho, prho2, tau, mode, mu2, eta2, a):
+def momentum(lo, hi, beg, end, act, F, G, v, m, rho, prho2, tau, mode, mu2, eta2, a):
     """Adds the pressure term of eq. (12) plus the viscous term to ``a``.
 
     ``prho2 = p/ρ²``; ``mode`` 0: no viscosity, 1: strain rate with
@@ -124,7 +127,7 @@ def momentum(lo, hi, start, end, act, F, G, v, m, rho, prho2, tau, mode, mu2, et
         if mode == 1:
             t00, t01, t10, t11 = tau[i, 0, 0], tau[i, 0, 1], tau[i, 1, 0], tau[i, 1, 1]
         ax = ay = 0.0
-        for pp in range(start[i], end[i]):
+        for pp in range(beg[i], end[i]):
             j = act[pp]
             gx, gy = G[0, pp], G[1, pp]
             c = pi + prho2[j]
@@ -150,17 +153,17 @@ def momentum(lo, hi, start, end, act, F, G, v, m, rho, prho2, tau, mode, mu2, et
 
 
 @_jit
-def xsph(lo, hi, start, end, act, W, v, m, rho, eps, u):
-    """Adds -ε Σ_b (m_b/ρ_b) v_ab W_ab (eq. 20) to ``u``."""
+def xsph(lo, hi, beg, end, act, W, v, eV, u):
+    """Adds -ε Σ_b (m_b/ρ_b) v_ab W_ab (eq. 20) to ``u``; ``eV = ε m/ρ``."""
     for i in range(lo, hi):
-        Vi, vxi, vyi = eps * m[i] / rho[i], v[i, 0], v[i, 1]
+        Vi, vxi, vyi = eV[i], v[i, 0], v[i, 1]
         ax = ay = 0.0
-        for p in range(start[i], end[i]):
+        for p in range(beg[i], end[i]):
             j = act[p]
             w = W[p]
             tx = (vxi - v[j, 0]) * w
             ty = (vyi - v[j, 1]) * w
-            Vj = eps * m[j] / rho[j]
+            Vj = eV[j]
             ax -= Vj * tx
             ay -= Vj * ty
             u[j, 0] += Vi * tx

@@ -29,41 +29,40 @@ def chunk_bounds(start: np.ndarray, threads: int) -> np.ndarray:
 
 @_pjit
 def geometry_density(kid, bounds, x, start, nbr, box_len, inv_h, s_w, s_dw, rc2, m, W, F, G,
-                     act, end, keep_F, bufs):
+                     act, beg, end, keep_F, bufs):
     for t in nb.prange(bounds.size - 1):
         bufs[t, :] = 0.0
         loops2d.geometry_density(kid, bounds[t], bounds[t + 1], x, start, nbr, box_len, inv_h,
-                                 s_w, s_dw, rc2, m, W, F, G, act, end, keep_F, bufs[t])
+                                 s_w, s_dw, rc2, m, W, F, G, act, beg, end, keep_F, bufs[t])
 
 
 @_pjit
-def continuity(bounds, start, end, act, G, v, m, bufs):
+def continuity(bounds, beg, end, act, G, v, m, bufs):
     for t in nb.prange(bounds.size - 1):
         bufs[t, :] = 0.0
-        loops2d.continuity(bounds[t], bounds[t + 1], start, end, act, G, v, m, bufs[t])
+        loops2d.continuity(bounds[t], bounds[t + 1], beg, end, act, G, v, m, bufs[t])
 
 
 @_pjit
-def velocity_gradient(bounds, start, end, act, G, v, m, rho, bufs):
+def velocity_gradient(bounds, beg, end, act, G, v, V, bufs):
     for t in nb.prange(bounds.size - 1):
         bufs[t, :, :, :] = 0.0
-        loops2d.velocity_gradient(bounds[t], bounds[t + 1], start, end, act, G, v, m, rho,
-                                  bufs[t])
+        loops2d.velocity_gradient(bounds[t], bounds[t + 1], beg, end, act, G, v, V, bufs[t])
 
 
 @_pjit
-def momentum(bounds, start, end, act, F, G, v, m, rho, prho2, tau, mode, mu2, eta2, bufs):
+def momentum(bounds, beg, end, act, F, G, v, m, rho, prho2, tau, mode, mu2, eta2, bufs):
     for t in nb.prange(bounds.size - 1):
         bufs[t, :, :] = 0.0
-        loops2d.momentum(bounds[t], bounds[t + 1], start, end, act, F, G, v, m, rho, prho2, tau,
+        loops2d.momentum(bounds[t], bounds[t + 1], beg, end, act, F, G, v, m, rho, prho2, tau,
                          mode, mu2, eta2, bufs[t])
 
 
 @_pjit
-def xsph(bounds, start, end, act, W, v, m, rho, eps, bufs):
+def xsph(bounds, beg, end, act, W, v, eV, bufs):
     for t in nb.prange(bounds.size - 1):
         bufs[t, :, :] = 0.0
-        loops2d.xsph(bounds[t], bounds[t + 1], start, end, act, W, v, m, rho, eps, bufs[t])
+        loops2d.xsph(bounds[t], bounds[t + 1], beg, end, act, W, v, eV, bufs[t])
 
 
 @_pjit
