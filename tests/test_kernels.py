@@ -113,15 +113,17 @@ def test_scaling_with_h(name, dim, h, q):
 
 @pytest.mark.parametrize("name", KERNELS)
 @pytest.mark.parametrize("dim", DIMS)
-@given(ratio=st.floats(2.0, 3.0), offset=st.lists(st.floats(0, 1), min_size=3, max_size=3))
-def test_partition_of_unity_on_lattice(name, dim, ratio, offset):
+@given(reach=st.floats(4.0, 6.0), offset=st.lists(st.floats(0, 1), min_size=3, max_size=3))
+def test_partition_of_unity_on_lattice(name, dim, reach, offset):
     # Σ_b (m_b/ρ_b) W_ab ≈ 1 at any point of a uniform lattice away from boundaries.
     # By Poisson summation the error is the kernel's Fourier transform at the
-    # lattice wavenumbers; for h/Δ in [2, 3] it is below 3e-4 for the cubic
-    # B-spline in 1-3D, so 5e-3 leaves room for smoother and rougher kernels alike.
+    # lattice wavenumbers. The support radius spans 4-6 spacings (h/Δ in [2, 3]
+    # for support 2h, [4/3, 2] for support 3h): the error is below 3e-4 for the
+    # cubic B-spline in 1-3D and smaller for the smoother kernels, so 5e-3
+    # leaves room for rougher plugin kernels while a wrong constant (>= 1e-2) fails.
     k = make(name, dim)
     spacing = 1.0
-    h = ratio * spacing
+    h = reach / k.support * spacing
     pts = lattice_points(dim, spacing, k.support * h, np.array(offset[:dim]))
     r = np.linalg.norm(pts, axis=1)
     assert np.sum(k.W(r, h)) * spacing**dim == pytest.approx(1.0, abs=5e-3)
@@ -174,3 +176,51 @@ def test_subclass_needs_only_four_things():
         assert val == pytest.approx(1.0, abs=1e-10)
         assert np.allclose(k.gradW(np.full((1, dim), 0.05), 0.3)[0],
                            k.dWdr(0.05 * math.sqrt(dim), 0.3) / math.sqrt(dim))
+
+
+@pytest.mark.parametrize("name", ["wendland_c2", "wendland_c4", "wendland_c6"])
+@pytest.mark.parametrize("dim", DIMS)
+def test_wendland_kernels_are_positive_definite(name, dim):
+    # Wendland's functions have a non-negative Fourier transform in the dimension
+    # they are built for (the 1-D forms use a lower-degree polynomial), which is
+    # what spares them the pairing instability. Transform by radial quadrature;
+    # 1e-9 of the k = 0 value is far above the quadrature error, far below the
+    # negative lobes of a kernel that is not positive definite (cubic B-spline:
+    # about -1e-3 in 2-D).
+    from scipy.special import j0
+
+    k = make(name, dim)
+    radial = {1: lambda q, w: 2.0 * np.cos(w * q),
+              2: lambda q, w: 2.0 * math.pi * q * j0(w * q),
+              3: lambda q, w: 4.0 * math.pi * q * q * np.sinc(w * q / math.pi)}[dim]
+
+    def transform(w):
+        val, _ = integrate.quad(lambda q: k.W(q, 1.0) * radial(q, w), 0.0, 2.0, limit=400,
+                                epsabs=1e-13)
+        return val
+
+    assert transform(0.0) == pytest.approx(1.0, abs=1e-10)
+    values = np.array([transform(w) for w in np.linspace(0.5, 40.0, 80)])
+    assert values.min() > -1e-9, values.min()
+
+
+def test_wendland_one_dimensional_forms_differ():
+    # In 1-D the Wendland C2 function is (1-s)^3 (3s+1), not the 2-D/3-D (1-s)^4 (4s+1).
+    from pysph_lite.kernels import WendlandC2
+
+    q = np.array([0.5, 1.0, 1.5])
+    s = q / 2
+    np.testing.assert_allclose(WendlandC2(dim=1).shape(q), (1 - s) ** 3 * (3 * s + 1))
+    np.testing.assert_allclose(WendlandC2(dim=2).shape(q), (1 - s) ** 4 * (4 * s + 1))
+    np.testing.assert_allclose(WendlandC2(dim=3).shape(q), (1 - s) ** 4 * (4 * s + 1))
+
+
+def test_cubic_spline_is_not_positive_definite():
+    # The contrast that makes the Wendland test meaningful: the 2-D transform of
+    # the cubic B-spline has negative lobes.
+    from scipy.special import j0
+
+    k = make("cubic_spline", 2)
+    vals = [integrate.quad(lambda q, w=w: k.W(q, 1.0) * 2 * math.pi * q * j0(w * q), 0, 2,
+                           limit=400)[0] for w in np.linspace(0.5, 40, 80)]
+    assert min(vals) < -1e-5
