@@ -3,6 +3,8 @@
     pysph-lite run CASE [--preset P] [--t-end T] [--dt DT] [--out DIR] [--ny N] [--nx N]
                         [--set KEY=VALUE ...] [--quiet]
     pysph-lite plugins
+    pysph-lite convergence CASE --levels N [--preset P] [--t-end T] [--out DIR]
+    pysph-lite validate [--quick]
 """
 
 from __future__ import annotations
@@ -92,6 +94,40 @@ def cmd_plugins(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_convergence(args: argparse.Namespace) -> int:
+    from .convergence import ConvergenceStudy, convergence_table
+
+    case = _case_from_args(args)
+    out = args.out or f"{args.case}-{case.preset}-convergence"
+    study = ConvergenceStudy(case, args.levels, args.t_end)
+    log = None if args.quiet else (lambda msg: print(f"pysph-lite: {msg}", flush=True))
+    if log:
+        log(f"convergence of {args.case} (preset {case.preset!r}), {args.levels} levels -> {out}/")
+    try:
+        result = study.run(out=out, log=log)
+    except SimulationDiverged as exc:
+        print(f"pysph-lite: a run diverged: {exc}", file=sys.stderr)
+        return 3
+    print("errors relative to the velocity scale; order = log2(e_coarse / e_fine):")
+    print(convergence_table(result))
+    print(f"wrote {out}/convergence.json, {out}/convergence.png")
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from .validation import validate, validation_table
+
+    log = (lambda msg: print(f"pysph-lite: {msg}", flush=True)) if args.verbose_runs else None
+    rows = validate(quick=args.quick, log=log)
+    if not rows:
+        print("no registered case declares validation runs")
+        return 0
+    print(validation_table(rows))
+    failed = [r for r in rows if not r["passed"]]
+    print(f"{len(rows) - len(failed)} of {len(rows)} checks passed")
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pysph-lite", description=__doc__.split("\n\n")[0])
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress messages")
@@ -113,6 +149,27 @@ def build_parser() -> argparse.ArgumentParser:
 
     plug = sub.add_parser("plugins", help="list registered components by group")
     plug.set_defaults(func=cmd_plugins)
+
+    conv = sub.add_parser("convergence",
+                          help="run a case at successively halved spacings (h/Δ fixed)")
+    conv.add_argument("case", help="registered case name, e.g. poiseuille")
+    conv.add_argument("--levels", type=int, required=True, help="number of spacings (>= 2)")
+    conv.add_argument("--preset", help="named configuration of the case")
+    conv.add_argument("--t-end", type=float, default=None, help="end time in s")
+    conv.add_argument("--out", default=None,
+                      help="output directory (default: CASE-PRESET-convergence)")
+    conv.add_argument("--ny", type=int, default=None, help="particles across, coarsest level")
+    conv.add_argument("--nx", type=int, default=None, help="particles along, coarsest level")
+    conv.add_argument("--set", action="append", metavar="KEY=VALUE",
+                      help="set any case parameter (repeatable)")
+    conv.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    conv.set_defaults(func=cmd_convergence, dt=None)
+
+    val = sub.add_parser("validate", help="run every case with an exact solution against "
+                                          "its tolerances; exit 1 if any fails")
+    val.add_argument("--quick", action="store_true", help="only the quick runs (seconds)")
+    val.add_argument("--verbose-runs", action="store_true", help="print each run as it ends")
+    val.set_defaults(func=cmd_validate)
     return parser
 
 

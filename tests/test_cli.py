@@ -47,13 +47,13 @@ def test_run_poiseuille_writes_the_files(tmp_path, capsys):
     ("argv", "message"),
     [
         (["run", "poiseuille", "--preset", "fast"],
-         "unknown preset 'fast'; available: default, seed"),
+         "unknown preset 'fast'; available: default, morris, seed-walls-fixed, seed"),
         (["run", "poiseuille", "--ny", "1"], "ny must be an integer >= 3, got 1"),
         (["run", "poiseuille", "--dt", "-1"], "dt must be a finite number > 0, got -1.0"),
         (["run", "poiseuille", "--set", "kernel=nope"], "no kernels component named 'nope'"),
         (["run", "poiseuille", "--set", "colour=3"], "has no parameter(s) colour"),
         (["run", "poiseuille", "--dt", "0.01"], "exceeds the stability limit"),
-        (["run", "nocase"], "no cases component named 'nocase'; available: poiseuille"),
+        (["run", "nocase"], "no cases component named 'nocase'; available: couette, poiseuille"),
     ],
 )
 def test_bad_input_is_named(argv, message, capsys, tmp_path):

@@ -259,12 +259,24 @@ class ExtrapolatedWall(WallBoundary):
         Polynomial degree, 1 or 2.
     radius:
         Fit radius in units of the kernel support radius.
+    ghost_velocity:
+        ``"extrapolated"``: virtual particles carry the fitted velocity (default);
+        ``"wall"``: they carry the wall velocity (as :class:`FixedWall`), while
+        the fit still supplies pressure and velocity gradient.
+    ghost_gradient:
+        ``"extrapolated"``: with a strain-rate viscosity, virtual particles get
+        the gradient of the fitted polynomial (default); ``"sph"``: they keep
+        the SPH estimate (eq. 13) from their neighbours' velocities.
     """
 
     surface_points: np.ndarray = attrs.field(kw_only=True,
                                              converter=lambda a: np.asarray(a, dtype=float))
     order: int = attrs.field(default=2, kw_only=True, validator=one_of((1, 2)))
     radius: float = attrs.field(default=1.0, kw_only=True, validator=positive)
+    ghost_velocity: str = attrs.field(default="extrapolated", kw_only=True,
+                                      validator=one_of(("extrapolated", "wall")))
+    ghost_gradient: str = attrs.field(default="extrapolated", kw_only=True,
+                                      validator=one_of(("extrapolated", "sph")))
     _offset: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
     _normal: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
     _search: CrossSearch | None = attrs.field(default=None, init=False, repr=False)
@@ -341,6 +353,9 @@ class ExtrapolatedWall(WallBoundary):
 
     def set_velocity(self, ctx: Evaluation) -> None:
         assert self._coef is not None
+        if self.ghost_velocity == "wall":
+            ctx.particles.v[self.indices] = self.velocity
+            return
         ctx.particles.v[self.indices] = self.velocity + self._ghost_sums(ctx, self._coef[2])
 
     def set_pressure(self, ctx: Evaluation) -> None:
@@ -353,6 +368,8 @@ class ExtrapolatedWall(WallBoundary):
 
     def set_velocity_gradient(self, ctx: Evaluation, G: np.ndarray) -> None:
         assert self._coef is not None and self.velocity is not None
+        if self.ghost_gradient == "sph":
+            return
         k, f, _, beta = self._coef[:4]
         d = ctx.particles.dim
         nw = self.indices.size

@@ -5,6 +5,17 @@ presets, says at which times it reports, and measures the run against its
 exact solution. The command line (``pysph-lite run CASE``) and the
 validation tools drive cases only through this interface, so a plugin can
 add one through the ``pysph_lite.cases`` entry-point group.
+
+Hooks used by the tools
+-----------------------
+* :meth:`Case.validation` -- the runs ``pysph-lite validate`` makes of a case
+  that has an exact solution: a tuple of :class:`ValidationRun` (preset,
+  parameters, end time, metric, tolerance and the reason for the tolerance;
+  ``quick=True`` marks the runs of ``validate --quick``). A case without an
+  exact solution returns ``()``, the default.
+* :meth:`Case.refine` -- the same case with the particle spacing divided by
+  an integer factor at fixed h/Δ (``pysph-lite convergence``); and
+  :meth:`Case.resolution`, the spacing (m) it is plotted against.
 """
 
 from __future__ import annotations
@@ -18,6 +29,25 @@ import numpy as np
 
 from ..errors import ConfigurationError
 from ..simulation import Simulation
+
+
+@attrs.frozen
+class ValidationRun:
+    """One run of ``pysph-lite validate``: what to run and what it must achieve.
+
+    The run's ``metric`` (a key of :meth:`Case.errors`) is taken at every
+    report time up to ``t_end``; the largest value must not exceed ``tolerance``.
+    """
+
+    preset: str
+    t_end: float
+    metric: str
+    tolerance: float
+    #: Why the tolerance is what it is (printed by ``validate --verbose`` and in the docs).
+    reason: str
+    params: dict[str, Any] = attrs.field(factory=dict)
+    #: Part of ``validate --quick`` (keep those runs to a few seconds each).
+    quick: bool = False
 
 
 @attrs.frozen
@@ -63,6 +93,19 @@ class Case(ABC):
 
     def plot(self, records: list[dict[str, Any]], path: Path) -> None:
         """Draw the recorded profiles to ``path`` (optional)."""
+
+    @classmethod
+    def validation(cls) -> tuple[ValidationRun, ...]:
+        """Runs and tolerances for ``pysph-lite validate`` (none unless overridden)."""
+        return ()
+
+    def refine(self, factor: int) -> Case:
+        """This case with the spacing divided by ``factor`` at fixed h/Δ (for convergence)."""
+        raise ConfigurationError(f"{type(self).__name__} does not support refinement")
+
+    def resolution(self) -> float:
+        """Particle spacing (m) the case's errors are plotted against."""
+        raise ConfigurationError(f"{type(self).__name__} does not report a resolution")
 
     def counts(self, sim: Simulation) -> dict[str, int]:
         """Particle counts reported in the summary."""

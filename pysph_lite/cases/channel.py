@@ -1,0 +1,291 @@
+"""Flow between parallel plates, periodic along them: the machinery shared by
+the Poiseuille and Couette cases.
+
+Particle placement (a parameter, since the seed paper leaves it open):
+
+* ``"staggered"``: ``ny`` fluid rows at ``y = (k + 1/2) Δ``, ``Δ = l / ny``, so
+  each plate lies half a spacing from the nearest fluid row and virtual rows
+  mirror the fluid rows about the plate;
+* ``"on-wall"``: ``ny`` rows at ``y = k Δ``, ``Δ = l / (ny - 1)``, the first
+  and last on the plates (the literal reading of "41 particles across
+  0 <= y <= l"), virtual rows at ``-Δ, -2Δ, ...``.
+
+In both, ``nx`` columns sit at ``x = (i + 1/2) Δ`` and the periodic length is
+``nx Δ``. Enough virtual layers are placed to fill the kernel support of the
+fluid rows nearest to each plate. Each plate is one wall boundary condition,
+moving with its plate's velocity.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import abstractmethod
+from pathlib import Path
+from typing import Any, ClassVar
+
+import attrs
+import numpy as np
+
+from .. import registry
+from ..boundaries.periodic import PeriodicBoundary
+from ..particles import Particles
+from ..simulation import Simulation
+from ..validators import int_at_least, one_of, optional_positive, positive
+from .base import Case
+
+_SEED_C = math.sqrt(5e-12)
+
+#: Component choices of each preset; case fields set to None take these.
+CHANNEL_PRESETS: dict[str, dict[str, Any]] = {
+    # The paper's method as printed: eqs. (11)-(13), (15), (19)-(21), zero-velocity walls.
+    "seed": {
+        "kernel": "cubic_spline", "h_factor": 2.2, "density": "summation",
+        "eos": "isothermal", "c": _SEED_C, "viscosity": "strain_rate",
+        "wall": "fixed_wall", "placement": "on-wall", "xsph": 0.3, "integrator": "leapfrog",
+    },
+    # The same equations; virtual particles carry the fluid's velocity and strain rate
+    # continued by a quadratic that meets the wall velocity on the plate; staggered rows.
+    "seed-walls-fixed": {
+        "kernel": "cubic_spline", "h_factor": 2.2, "density": "summation",
+        "eos": "isothermal", "c": _SEED_C, "viscosity": "strain_rate",
+        "wall": "mls_wall", "placement": "staggered", "xsph": 0.3, "integrator": "leapfrog",
+    },
+    # Morris et al. (1997) viscosity with quadratic wall extrapolation.
+    "morris": {
+        "kernel": "cubic_spline", "h_factor": 2.2, "density": "summation",
+        "eos": "isothermal", "c": _SEED_C, "viscosity": "morris",
+        "wall": "mls_wall", "placement": "staggered", "xsph": 0.3, "integrator": "leapfrog",
+    },
+    # Consistent operators: ∇·v and ∇²v from a local quadratic least-squares fit, so the
+    # steady profile is an exact discrete equilibrium on any arrangement of particles;
+    # p = c²(ρ - ρ0) so that a uniform density exerts no force on a sheared lattice.
+    "default": {
+        "kernel": "cubic_spline", "h_factor": 2.2, "density": "consistent_continuity",
+        "eos": "linear", "c": _SEED_C, "viscosity": "consistent_laplacian",
+        "wall": "mls_wall", "placement": "staggered", "xsph": 0.3, "integrator": "leapfrog",
+    },
+}
+
+CHANNEL_PRESET_DESCRIPTIONS: dict[str, str] = {
+    "default": "consistent operators: quadratic-fit divergence and Laplacian, quadratic walls "
+               "(most accurate)",
+    "morris": "Morris viscosity, summation density, quadratic wall extrapolation",
+    "seed-walls-fixed": "the paper's equations; walls continue velocity and strain rate "
+                        "quadratically, staggered rows",
+    "seed": "the paper's method as printed: strain-rate viscosity, zero-velocity walls",
+}
+
+
+@attrs.frozen
+class ChannelCase(Case):
+    """Base of plane channel flows: plates at ``y = 0`` and ``y = l``, periodic in ``x``.
+
+    Subclasses give the body force, the plates' velocities, the exact
+    solution and the velocity scale.
+
+    Parameters (SI units)
+    ----------
+    ny, nx:
+        Fluid rows across the channel and columns along it (paper: 41 × 21).
+    l, rho0, nu:
+        Plate spacing, density, kinematic viscosity.
+    kernel, h_factor, density, eos, c, viscosity, wall, placement, xsph, integrator:
+        Override the preset's choice (registry names; ``h_factor`` = h/Δy;
+        ``c`` the EOS sound speed).
+    layers:
+        Virtual particle layers per wall (None: enough to fill the support).
+    dt:
+        Fixed time step (None: from the stability limits).
+    ghost_velocity, ghost_gradient:
+        Passed to walls that take them (``mls_wall``): what the virtual
+        particles' velocity and velocity gradient are (see
+        :class:`~pysph_lite.boundaries.walls.ExtrapolatedWall`).
+    """
+
+    presets: ClassVar[dict[str, str]] = CHANNEL_PRESET_DESCRIPTIONS
+    preset_choices: ClassVar[dict[str, dict[str, Any]]] = CHANNEL_PRESETS
+    #: Title of the case's figure.
+    title: ClassVar[str] = "Channel flow"
+
+    ny: int = attrs.field(default=41, validator=int_at_least(3))
+    nx: int = attrs.field(default=21, validator=int_at_least(1))
+    l: float = attrs.field(default=1e-3, validator=positive)
+    rho0: float = attrs.field(default=1e3, validator=positive)
+    nu: float = attrs.field(default=1e-6, validator=positive)
+    kernel: str | None = None
+    h_factor: float | None = attrs.field(default=None, validator=optional_positive)
+    density: str | None = None
+    eos: str | None = None
+    c: float | None = attrs.field(default=None, validator=optional_positive)
+    viscosity: str | None = None
+    wall: str | None = None
+    placement: str | None = attrs.field(
+        default=None, validator=attrs.validators.optional(one_of(("staggered", "on-wall"))))
+    xsph: float | None = None
+    integrator: str | None = None
+    layers: int | None = attrs.field(
+        default=None, validator=attrs.validators.optional(int_at_least(1)))
+    dt: float | None = attrs.field(default=None, validator=optional_positive)
+    ghost_velocity: str | None = attrs.field(
+        default=None, validator=attrs.validators.optional(one_of(("extrapolated", "wall"))))
+    ghost_gradient: str | None = attrs.field(
+        default=None, validator=attrs.validators.optional(one_of(("extrapolated", "sph"))))
+
+    # ---- what a subclass decides ----------------------------------------------------
+    @abstractmethod
+    def body_force(self) -> np.ndarray:
+        """Acceleration on the fluid, (2,), m/s²."""
+
+    @abstractmethod
+    def plate_velocities(self) -> tuple[np.ndarray, np.ndarray]:
+        """Velocities (m/s) of the lower and upper plate, each (2,)."""
+
+    @abstractmethod
+    def exact(self, y: np.ndarray, t: float) -> np.ndarray:
+        """Exact v_x at heights ``y`` (m from the lower plate) and time ``t``."""
+
+    # ---- configuration --------------------------------------------------------------
+    def choice(self, key: str) -> Any:
+        """The value in force for ``key``: the field if set, else the preset's."""
+        value = getattr(self, key)
+        return self.preset_choices[self.preset].get(key) if value is None else value
+
+    @property
+    def spacing(self) -> float:
+        """Initial particle spacing Δ (m)."""
+        if self.choice("placement") == "staggered":
+            return self.l / self.ny
+        return self.l / (self.ny - 1)
+
+    @property
+    def length(self) -> float:
+        """Periodic length nx Δ (m)."""
+        return self.nx * self.spacing
+
+    def resolution(self) -> float:
+        return self.spacing
+
+    def refine(self, factor: int) -> ChannelCase:
+        """Spacing divided by ``factor``: ny, nx scaled (on-wall rows keep a row on each plate)."""
+        if self.choice("placement") == "staggered":
+            ny = self.ny * factor
+        else:
+            ny = (self.ny - 1) * factor + 1
+        return attrs.evolve(self, ny=ny, nx=self.nx * factor)
+
+    # ---- building -------------------------------------------------------------------
+    def _rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Fluid row heights, virtual row heights, and each virtual row's plate height."""
+        d = self.spacing
+        kernel = registry.create("kernels", self.choice("kernel"), dim=2)
+        h = self.choice("h_factor") * d
+        reach = kernel.radius(h)
+        if self.choice("placement") == "staggered":
+            fluid = (np.arange(self.ny) + 0.5) * d
+        else:
+            fluid = np.arange(self.ny) * d
+        gap = d  # nearest fluid row to nearest virtual row, both placements
+        layers = self.layers or max(1, math.floor((reach - gap) / d + 1e-9) + 1)
+        below = fluid[0] - gap - np.arange(layers) * d
+        above = fluid[-1] + gap + np.arange(layers) * d
+        walls = np.concatenate([below, above])
+        plates = np.concatenate([np.zeros(layers), np.full(layers, self.l)])
+        return fluid, walls, plates
+
+    def _wall(self, indices: np.ndarray, surface: np.ndarray, velocity: np.ndarray) -> Any:
+        wall_cls = registry.get("boundaries", self.choice("wall"))
+        kwargs: dict[str, Any] = {"indices": indices, "velocity": velocity}
+        fields = attrs.fields_dict(wall_cls) if attrs.has(wall_cls) else {}
+        if "surface_points" in fields:
+            kwargs["surface_points"] = surface
+        for key in ("ghost_velocity", "ghost_gradient"):
+            value = self.choice(key)
+            if value is not None and key in fields:
+                kwargs[key] = value
+        return wall_cls(**kwargs)
+
+    def build(self) -> Simulation:
+        d = self.spacing
+        h = self.choice("h_factor") * d
+        fluid_y, wall_y, plate_y = self._rows()
+        xs = (np.arange(self.nx) + 0.5) * d
+        X, Y = np.meshgrid(xs, fluid_y, indexing="xy")
+        xf = np.column_stack([X.ravel(), Y.ravel()])
+        Xw, Yw = np.meshgrid(xs, wall_y, indexing="xy")
+        xw = np.column_stack([Xw.ravel(), Yw.ravel()])
+        surface = np.column_stack([Xw.ravel(), np.repeat(plate_y, self.nx)])
+        nf, nw = len(xf), len(xw)
+        x = np.concatenate([xf, xw])
+        lo_v, hi_v = self.plate_velocities()
+        v = np.zeros_like(x)
+        lower = np.repeat(plate_y == 0.0, self.nx)
+        v[nf:][lower] = lo_v
+        v[nf:][~lower] = hi_v
+        mass = self.rho0 * d * d
+        particles = Particles(
+            x=x, v=v, m=np.full(nf + nw, mass), rho=np.full(nf + nw, self.rho0),
+            fluid=np.arange(nf + nw) < nf,
+        )
+        idx = np.arange(nf, nf + nw)
+        walls = [self._wall(idx[lower], surface[lower], lo_v),
+                 self._wall(idx[~lower], surface[~lower], hi_v)]
+        mu = self.nu * self.rho0
+        return Simulation(
+            particles=particles,
+            kernel=registry.create("kernels", self.choice("kernel"), dim=2),
+            h=h,
+            eos=registry.create("eos", self.choice("eos"), c=self.choice("c"), rho0=self.rho0),
+            density=registry.create("density", self.choice("density")),
+            viscosity=registry.create("viscosity", self.choice("viscosity"), mu=mu),
+            boundaries=[PeriodicBoundary(axis=0, lo=0.0, hi=self.length), *walls],
+            integrator=registry.create("integrators", self.choice("integrator")),
+            body_force=self.body_force(),
+            xsph=self.choice("xsph"),
+            dt=self.dt,
+        )
+
+    # ---- measuring ------------------------------------------------------------------
+    def errors(self, sim: Simulation) -> dict[str, float]:
+        """L2 (root mean square) and L∞ error of the fluid v_x, relative to the velocity scale."""
+        p = sim.particles
+        fl = p.fluid
+        err = (p.v[fl, 0] - self.exact(p.x[fl, 1], sim.t)) / self.velocity_scale()
+        return {"l2": float(np.sqrt(np.mean(err * err))), "linf": float(np.max(np.abs(err)))}
+
+    def profile(self, sim: Simulation) -> dict[str, np.ndarray]:
+        p = sim.particles
+        fl = p.fluid
+        return {"x": p.x[fl, 0].copy(), "y": p.x[fl, 1].copy(), "vx": p.v[fl, 0].copy()}
+
+    def plot(self, records: list[dict[str, Any]], path: Path) -> None:
+        """SPH velocities (dots) against the exact profiles (lines) at the report times."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6.4, 5.0), dpi=120)
+        yy = np.linspace(0.0, self.l, 400)
+        colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+        for k, rec in enumerate(records):
+            col = colors[k % len(colors)]
+            t = rec["t"]
+            label = "steady" if t >= 1.0 else f"t = {t:g} s"
+            ax.plot(yy * 1e3, self.exact(yy, t) * 1e5, color=col, lw=1.2)
+            prof = rec["profile"]
+            ax.plot(prof["y"] * 1e3, prof["vx"] * 1e5, "o", ms=2.5, color=col, alpha=0.7,
+                    label=f"{label}  (L2 {100 * rec['errors']['l2']:.3g} %)")
+        ax.set_xlabel("y (mm)")
+        ax.set_ylabel(r"$v_x$ ($10^{-5}$ m/s)")
+        ax.set_title(f"{self.title}, preset '{self.preset}': SPH (dots), exact (lines)")
+        ax.title.set_fontsize(9)
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2,
+                  frameon=False)
+        ax.set_xlim(0, self.l * 1e3)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(path)
+        plt.close(fig)
+
+
+__all__ = ["CHANNEL_PRESETS", "ChannelCase"]

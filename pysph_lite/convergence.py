@@ -1,0 +1,149 @@
+"""Convergence studies: one case at successively halved particle spacings.
+
+``pysph-lite convergence CASE --levels N`` runs the case at spacings
+``Δ, Δ/2, ..., Δ/2^(N-1)`` (``Case.refine``, h/Δ fixed), and reports every
+error metric at every report time per level, with the observed order
+``log2(e_k / e_{k+1})`` between consecutive levels. Results go to
+``convergence.json`` and a log-log plot ``convergence.png`` (error against
+spacing, one line per report time and metric).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from pathlib import Path
+from typing import Any
+
+import attrs
+
+from .cases.base import Case
+from .errors import ConfigurationError
+from .output import write_json
+from .runner import run_case
+
+
+@attrs.frozen
+class ConvergenceStudy:
+    """Runs of one case at ``levels`` spacings, each half the previous one.
+
+    Parameters
+    ----------
+    case:
+        The coarsest level.
+    levels:
+        Number of levels (>= 2).
+    t_end:
+        End time, s (default: the case's).
+    """
+
+    case: Case
+    levels: int = attrs.field()
+    t_end: float | None = None
+
+    @levels.validator
+    def _check_levels(self, attr: Any, value: int) -> None:
+        if isinstance(value, bool) or not isinstance(value, int) or value < 2:
+            raise ConfigurationError(f"ConvergenceStudy.levels must be an integer >= 2, "
+                                     f"got {value!r}")
+
+    def cases(self) -> list[Case]:
+        """The case at every level, coarsest first."""
+        return [self.case if k == 0 else self.case.refine(2**k) for k in range(self.levels)]
+
+    def run(self, out: str | Path | None = None, progress: bool = False,
+            log: Any = None) -> dict[str, Any]:
+        """Run every level; return (and write to ``out``) the numbers and the plot."""
+        out_dir = Path(out) if out is not None else None
+        results: list[dict[str, Any]] = []
+        for k, case in enumerate(self.cases()):
+            summary = run_case(case, t_end=self.t_end, progress=progress, plot=False,
+                               out=None if out_dir is None else out_dir / f"level{k}")
+            results.append({"level": k, "spacing": case.resolution(),
+                            "n_fluid": summary["n_fluid"], "steps": summary["steps"],
+                            "wall_time_s": summary["wall_time_s"],
+                            "parameters": case.parameters(), "errors": summary["errors"]})
+            if log is not None:
+                log(f"level {k}: spacing {case.resolution():.4g} m, {summary['n_fluid']} fluid "
+                    f"particles, {summary['steps']} steps, {summary['wall_time_s']:.1f} s")
+        study = {"case": results[0]["parameters"], "preset": self.case.preset,
+                 "levels": results, "orders": observed_orders(results)}
+        if out_dir is not None:
+            out_dir.mkdir(parents=True, exist_ok=True)
+            write_json(out_dir / "convergence.json", study)
+            plot_convergence(study, out_dir / "convergence.png",
+                             title=f"{type(self.case).__name__}, preset '{self.case.preset}'")
+        return study
+
+
+def _metrics(results: list[dict[str, Any]]) -> list[str]:
+    return [k for k in results[0]["errors"][0] if k != "t"] if results[0]["errors"] else []
+
+
+def observed_orders(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """``log2(e_k / e_{k+1})`` per report time and metric between consecutive levels."""
+    orders = []
+    for a, b in itertools.pairwise(results):
+        ratio = a["spacing"] / b["spacing"]
+        for ea, eb in zip(a["errors"], b["errors"], strict=False):
+            row: dict[str, Any] = {"levels": [a["level"], b["level"]], "t": ea["t"]}
+            for m in _metrics(results):
+                row[m] = (math.log(ea[m] / eb[m]) / math.log(ratio)
+                          if ea[m] > 0 and eb[m] > 0 else math.nan)
+            orders.append(row)
+    return orders
+
+
+def convergence_table(study: dict[str, Any]) -> str:
+    """Errors (%) per level and report time, and the observed orders, as text."""
+    results = study["levels"]
+    metrics = _metrics(results)
+    titles = {"l2": "L2", "linf": "Linf"}
+    head = f"{'level':>5}  {'spacing (m)':>11}  {'t (s)':>8}" + "".join(
+        f"  {titles.get(m, m) + ' (%)':>11}  {'order':>6}" for m in metrics)
+    lines = [head]
+    orders = {(tuple(o["levels"]), round(o["t"], 9)): o for o in study["orders"]}
+    for res in results:
+        for e in res["errors"]:
+            o = orders.get(((res["level"] - 1, res["level"]), round(e["t"], 9)))
+            cells = ""
+            for m in metrics:
+                order = "" if o is None else f"{o[m]:6.2f}"
+                cells += f"  {100 * e[m]:>11.5f}  {order:>6}"
+            lines.append(f"{res['level']:>5}  {res['spacing']:>11.4g}  {e['t']:>8.4g}{cells}")
+    return "\n".join(lines)
+
+
+def plot_convergence(study: dict[str, Any], path: Path, title: str = "") -> None:
+    """Log-log plot of error against spacing: one line per report time (L2 solid, L∞ dashed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    results = study["levels"]
+    metrics = _metrics(results)
+    h = [r["spacing"] for r in results]
+    fig, ax = plt.subplots(figsize=(6.0, 4.6), dpi=120)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    styles = {"l2": "-o", "linf": "--s"}
+    for k, _ in enumerate(results[0]["errors"]):
+        t = results[0]["errors"][k]["t"]
+        for m in metrics:
+            err = [100 * r["errors"][k][m] for r in results if k < len(r["errors"])]
+            ax.loglog(h[:len(err)], err, styles.get(m, ":^"), color=colors[k % len(colors)],
+                      ms=4, label=f"t = {t:g} s, {m.upper()}")
+    # second-order guide through the finest L2 point of the first report time
+    ref = 100 * results[-1]["errors"][0][metrics[0]]
+    ax.loglog(h, [ref * (x / h[-1]) ** 2 for x in h], ":", color="grey", label="slope 2")
+    ax.set_xlabel("particle spacing Δ (m)")
+    ax.set_ylabel("error (% of the velocity scale)")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+__all__ = ["ConvergenceStudy", "convergence_table", "observed_orders", "plot_convergence"]

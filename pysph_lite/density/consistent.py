@@ -1,0 +1,38 @@
+"""Continuity density with a velocity divergence exact for quadratic fields.
+
+The usual continuity form ``dρ_a/dt = Σ_b m_b v_ab·∇_a W_ab`` is the time
+derivative of summation density: in a shear flow, where rows of particles
+slide past each other, it carries the kernel's lattice-sum error (10⁻⁵-10⁻⁴)
+into ρ although the flow is divergence free. Here ``∇·v`` comes instead from
+the local quadratic least-squares fit of :mod:`pysph_lite.corrections`:
+exact for every quadratic velocity field on any particle arrangement, so ρ
+stays at its initial value in steady shear, Couette and Poiseuille flow.
+"""
+
+from __future__ import annotations
+
+import attrs
+import numpy as np
+
+from ..context import Evaluation
+from ..corrections import fit_gradient
+from .base import DensityScheme
+
+
+@attrs.frozen
+class ConsistentContinuityDensity(DensityScheme):
+    """``dρ_a/dt = -ρ_a (∇·v)_a`` with ∇·v exact for quadratic velocity fields.
+
+    See the module docstring. Mass is not conserved to round-off as with
+    summation density, but ρ stays at ρ0 in steady shear flows, so the
+    viscous term's ``μ/ρ`` carries no lattice error.
+    """
+
+    integrated = True
+
+    def evaluate(self, ctx: Evaluation) -> np.ndarray:
+        G = fit_gradient(ctx, ctx.particles.v)
+        return -ctx.particles.rho * np.trace(G, axis1=1, axis2=2)
+
+
+__all__ = ["ConsistentContinuityDensity"]

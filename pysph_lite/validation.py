@@ -1,0 +1,76 @@
+"""Validation against exact solutions: every registered case's declared runs.
+
+Each case lists its runs with :meth:`~pysph_lite.cases.base.Case.validation`
+(preset, parameters, end time, metric and tolerance with its reason). The
+largest value of the metric over the report times up to the end time is
+compared with the tolerance. ``quick`` selects the runs marked quick, a few
+seconds each.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from . import registry
+from .cases.base import Case, ValidationRun
+from .errors import SimulationDiverged
+from .runner import run_case
+
+
+def validation_runs(quick: bool = False) -> list[tuple[str, type[Case], ValidationRun]]:
+    """``(case name, case class, run)`` for every registered case that declares runs."""
+    out = []
+    for name in registry.names("cases"):
+        cls = registry.get("cases", name)
+        for run in cls.validation():
+            if run.quick or not quick:
+                out.append((name, cls, run))
+    return out
+
+
+def validate(quick: bool = False, log: Any = None) -> list[dict[str, Any]]:
+    """Run every validation run; one result row per run (``passed`` True/False).
+
+    Runs sharing a case, preset, parameters and end time are run once.
+    """
+    rows = []
+    done: dict[tuple, dict[str, Any]] = {}
+    for name, cls, run in validation_runs(quick):
+        key = (name, run.preset, tuple(sorted(run.params.items())), run.t_end)
+        if key not in done:
+            start = time.perf_counter()
+            case = cls(preset=run.preset, **run.params)
+            try:
+                done[key] = run_case(case, t_end=run.t_end, plot=False)
+            except SimulationDiverged as exc:
+                done[key] = {"errors": [], "status": "diverged", "message": str(exc)}
+            done[key]["_wall"] = time.perf_counter() - start
+            if log is not None:
+                log(f"{name} / {run.preset} to t = {run.t_end:g} s: {done[key]['_wall']:.1f} s")
+        summary = done[key]
+        values = [e[run.metric] for e in summary["errors"] if run.metric in e]
+        value = max(values) if values else float("nan")
+        rows.append({"case": name, "preset": run.preset, "params": run.params,
+                     "t_end": run.t_end, "metric": run.metric, "value": value,
+                     "tolerance": run.tolerance, "reason": run.reason,
+                     "passed": bool(values) and value <= run.tolerance,
+                     "wall_time_s": summary["_wall"]})
+    return rows
+
+
+def validation_table(rows: list[dict[str, Any]]) -> str:
+    """The results as a text table (values and tolerances in % of the velocity scale)."""
+    head = (f"{'case':<12} {'preset':<17} {'t_end (s)':>9} {'metric':<14} {'value (%)':>10} "
+            f"{'tol (%)':>8}  result")
+    lines = [head]
+    for r in rows:
+        extra = "".join(f" {k}={v}" for k, v in r["params"].items())
+        metric = f"max {r['metric']}"
+        lines.append(f"{r['case']:<12} {(r['preset'] + extra):<17} {r['t_end']:>9g} "
+                     f"{metric:<14} {100 * r['value']:>10.4f} {100 * r['tolerance']:>8.3g}  "
+                     f"{'pass' if r['passed'] else 'FAIL'}")
+    return "\n".join(lines)
+
+
+__all__ = ["validate", "validation_runs", "validation_table"]

@@ -1,0 +1,43 @@
+"""A viscous term exact for quadratic velocity fields on any particle arrangement.
+
+The Morris et al. (1997) term ``(μ/ρ_a) Σ_b K_ab (v_b - v_a)`` with
+``K_ab = -2 V_b (dW/dr)/r`` returns the Laplacian only if the discrete
+moments ``Σ K r`` and ``½ Σ K r⊗r`` equal their integrals ``0`` and ``I``.
+On a lattice they differ by the kernel's lattice-sum error (about 10⁻⁴ for
+the cubic B-spline at h = 2.2 Δ), and where rows of particles slide past each
+other, as in every shear flow, the first moment no longer cancels: the
+error grows to O(10⁻³ |∇v| / h), and the steady state of a channel flow is no
+longer a discrete equilibrium.
+
+:class:`ConsistentLaplacianViscosity` takes ``∇²v`` from the local quadratic
+least-squares fit of :mod:`pysph_lite.corrections` with Morris's weights:
+exact for every quadratic field, whatever the particle positions and volumes.
+"""
+
+from __future__ import annotations
+
+import attrs
+import numpy as np
+
+from ..context import Evaluation
+from ..corrections import fit_laplacian
+from .base import ViscosityModel
+
+
+@attrs.frozen
+class ConsistentLaplacianViscosity(ViscosityModel):
+    """``Dv_a/Dt += (μ/ρ_a) ∇²v_a`` with ∇²v from a quadratic least-squares fit.
+
+    See the module docstring. Like Morris's form it omits ``(μ/3ρ) ∇(∇·v)``
+    (zero for incompressible flow). It does not conserve linear momentum
+    pairwise; in exchange a steady shear, Couette or Poiseuille profile is an
+    exact discrete equilibrium on any arrangement of particles (given walls
+    that continue the profile, e.g. ``mls_wall``).
+    """
+
+    def acceleration(self, ctx: Evaluation) -> np.ndarray:
+        p = ctx.particles
+        return (self.mu / p.rho)[:, None] * fit_laplacian(ctx, p.v)
+
+
+__all__ = ["ConsistentLaplacianViscosity"]
