@@ -107,8 +107,9 @@ def _geometry(ctx: Evaluation) -> dict:
     d, h = p.dim, ctx.h
     basis = exponents(d, (1, 2))
     moments = exponents(d, (2, 3, 4))
+    # w = k/|s|² = -2 h⁴ (dW/dr)/r³: the fitted Laplacian's weights are then Morris's on a lattice
     weight = np.zeros(pairs.count)
-    np.divide(-2.0 * h * h * pairs.dWdr, pairs.r, out=weight, where=pairs.r > 0)
+    np.divide(-2.0 * h**4 * pairs.dWdr, pairs.r**3, out=weight, where=pairs.r > 0)
     mono = monomials(pairs.dx, h, basis + moments)
     n = len(basis)
     S = volume_moment_sums(ctx, weight * mono[n:],

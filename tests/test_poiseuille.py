@@ -37,17 +37,22 @@ def test_exact_solution_published_values():
 
 
 def test_steady_profile_is_a_discrete_equilibrium():
-    # With Morris viscosity and quadratic wall extrapolation, the exact steady
-    # profile must give zero acceleration everywhere: F + ν ∇²v = 0. What is
-    # left is the lattice-sum (aliasing) error of the kernel at h = 2.2 Δ, of
-    # order 1e-4 (kernel partition-of-unity error), so 5e-3 F is a loose bound
-    # that a wrong wall (e.g. zero-velocity walls, error ~F) fails by far.
+    # With the consistent operators and quadratic wall extrapolation, the exact
+    # steady profile must give zero acceleration everywhere, F + ν ∇²v = 0, to
+    # round-off (1e-10 F: the 5 x 5 least-squares solves lose a few digits). The
+    # Morris preset leaves the kernel's lattice-sum error (about 2.5e-4 F for the
+    # cubic B-spline at h = 2.2 Δ); zero-velocity walls are off by O(F).
     case = PoiseuilleCase()
     sim = case.build()
     p = sim.particles
     p.v[p.fluid, 0] = F / (2 * NU) * p.x[p.fluid, 1] * (L - p.x[p.fluid, 1])
     a = sim.accelerations().dvdt
-    assert np.max(np.abs(a[p.fluid, 0])) < 5e-3 * F
+    assert np.max(np.abs(a[p.fluid, 0])) < 1e-10 * F
+    morris = PoiseuilleCase(preset="morris").build()
+    q = morris.particles
+    q.v[q.fluid, 0] = F / (2 * NU) * q.x[q.fluid, 1] * (L - q.x[q.fluid, 1])
+    residual = np.max(np.abs(morris.accelerations().dvdt[q.fluid, 0]))
+    assert 1e-5 * F < residual < 5e-3 * F
     seed = PoiseuilleCase(preset="seed", placement="staggered").build()
     q = seed.particles
     q.v[q.fluid, 0] = F / (2 * NU) * q.x[q.fluid, 1] * (L - q.x[q.fluid, 1])
@@ -81,13 +86,25 @@ def test_wall_extrapolation_reproduces_quadratics():
 
 @pytest.mark.parametrize("preset", ["default"])
 def test_default_preset_matches_exact_solution_to_steady_state(preset):
-    # The acceptance figures: L2 <= 1 %, Linf <= 2 % of v0 at the four report
-    # times at the paper's resolution (issue: core). The scheme reaches ~0.06 %;
-    # the tighter bar of 0.1 % / 0.3 % is asserted too.
+    # The acceptance bar: L2 <= 0.1 % and Linf <= 0.3 % of v0 at the four report
+    # times at the paper's resolution (the preset reaches about a fifth of it). The
+    # steady state is an exact discrete equilibrium, so at t = 1 s only the decaying
+    # first mode's error is left (about 1e-6 v0); 1e-4 is a bound that the lattice
+    # error of the Morris preset (2.5e-4) already fails.
     summary = run_case(PoiseuilleCase(preset=preset), t_end=1.0)
     assert [round(e["t"], 6) for e in summary["errors"]] == list(REPORT_TIMES)
     for e in summary["errors"]:
         assert e["l2"] <= 0.001 and e["linf"] <= 0.003, e
+    assert summary["errors"][-1]["l2"] < 1e-4
+
+
+def test_seed_walls_fixed_matches_exact_solution():
+    # The paper's own equations with walls that continue velocity and strain rate:
+    # L2 <= 0.5 %, Linf <= 1 % of v0 at every report time, a hundred times below the
+    # error of the literal reading (49 % / 115 %); it reaches 0.24 % / 0.33 %.
+    summary = run_case(PoiseuilleCase(preset="seed-walls-fixed"), t_end=1.0)
+    for e in summary["errors"]:
+        assert e["l2"] <= 5e-3 and e["linf"] <= 1e-2, e
 
 
 def test_error_falls_as_spacing_is_halved():

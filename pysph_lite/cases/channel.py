@@ -58,9 +58,12 @@ CHANNEL_PRESETS: dict[str, dict[str, Any]] = {
     },
     # Consistent operators: ∇·v and ∇²v from a local quadratic least-squares fit, so the
     # steady profile is an exact discrete equilibrium on any arrangement of particles;
-    # p = c²(ρ - ρ0) so that a uniform density exerts no force on a sheared lattice.
+    # p = c²(ρ - ρ0) so that a uniform density exerts no force on a sheared lattice. With
+    # no lattice-sum error to suppress, h can be small: h = 1.5 Δ halves the smoothing
+    # error of the transient against h = 2.2 Δ at about the same cost (fewer neighbours,
+    # more steps).
     "default": {
-        "kernel": "cubic_spline", "h_factor": 2.2, "density": "consistent_continuity",
+        "kernel": "cubic_spline", "h_factor": 1.5, "density": "consistent_continuity",
         "eos": "linear", "c": _SEED_C, "viscosity": "consistent_laplacian",
         "wall": "mls_wall", "placement": "staggered", "xsph": 0.3, "integrator": "leapfrog",
     },
