@@ -3,7 +3,7 @@
     pysph-lite run CASE [--preset P] [--t-end T] [--dt DT] [--out DIR] [--ny N] [--nx N]
                         [--set KEY=VALUE ...] [--quiet]
     pysph-lite plugins
-    pysph-lite convergence CASE --levels N [--preset P] [--t-end T] [--out DIR]
+    pysph-lite convergence CASE --levels N [--preset P] [--t-end T] [--out DIR] [--resume]
     pysph-lite validate [--quick]
 """
 
@@ -99,7 +99,7 @@ def cmd_convergence(args: argparse.Namespace) -> int:
 
     case = _case_from_args(args)
     out = args.out or f"{args.case}-{case.preset}-convergence"
-    study = ConvergenceStudy(case, args.levels, args.t_end)
+    study = ConvergenceStudy(case, args.levels, args.t_end, resume=args.resume)
     log = None if args.quiet else (lambda msg: print(f"pysph-lite: {msg}", flush=True))
     if log:
         log(f"convergence of {args.case} (preset {case.preset!r}), {args.levels} levels -> {out}/")
@@ -162,6 +162,8 @@ def build_parser() -> argparse.ArgumentParser:
     conv.add_argument("--nx", type=int, default=None, help="particles along, coarsest level")
     conv.add_argument("--set", action="append", metavar="KEY=VALUE",
                       help="set any case parameter (repeatable)")
+    conv.add_argument("--resume", action="store_true",
+                      help="reuse levels already completed in the output directory")
     conv.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     conv.set_defaults(func=cmd_convergence, dt=None)
 

@@ -11,6 +11,7 @@ spacing, one line per report time and metric).
 from __future__ import annotations
 
 import itertools
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -40,6 +41,10 @@ class ConvergenceStudy:
     case: Case
     levels: int = attrs.field()
     t_end: float | None = None
+    #: Reuse a level whose ``summary.json`` in the output directory records a completed
+    #: run of the same parameters to the same end time (levels can be run in parallel
+    #: with ``pysph-lite run ... --out DIR/levelK``).
+    resume: bool = False
 
     @levels.validator
     def _check_levels(self, attr: Any, value: int) -> None:
@@ -57,8 +62,11 @@ class ConvergenceStudy:
         out_dir = Path(out) if out is not None else None
         results: list[dict[str, Any]] = []
         for k, case in enumerate(self.cases()):
-            summary = run_case(case, t_end=self.t_end, progress=progress, plot=False,
-                               out=None if out_dir is None else out_dir / f"level{k}")
+            level_dir = None if out_dir is None else out_dir / f"level{k}"
+            summary = self._previous(case, level_dir)
+            if summary is None:
+                summary = run_case(case, t_end=self.t_end, progress=progress, plot=False,
+                                   out=level_dir)
             results.append({"level": k, "spacing": case.resolution(),
                             "n_fluid": summary["n_fluid"], "steps": summary["steps"],
                             "wall_time_s": summary["wall_time_s"],
@@ -74,6 +82,18 @@ class ConvergenceStudy:
             plot_convergence(study, out_dir / "convergence.png",
                              title=f"{type(self.case).__name__}, preset '{self.case.preset}'")
         return study
+
+
+    def _previous(self, case: Case, level_dir: Path | None) -> dict[str, Any] | None:
+        if not self.resume or level_dir is None or not (level_dir / "summary.json").exists():
+            return None
+        summary = json.loads((level_dir / "summary.json").read_text())
+        t_end = case.default_t_end if self.t_end is None else self.t_end
+        same = json.loads(json.dumps(case.parameters())) == summary.get("parameters")
+        if same and summary.get("status") == "completed" and math.isclose(
+                summary.get("t", -1.0), t_end, rel_tol=1e-12):
+            return summary
+        return None
 
 
 def _metrics(results: list[dict[str, Any]]) -> list[str]:

@@ -9,7 +9,10 @@ seconds each.
 
 from __future__ import annotations
 
+import json
+import math
 import time
+from pathlib import Path
 from typing import Any
 
 from . import registry
@@ -29,10 +32,25 @@ def validation_runs(quick: bool = False) -> list[tuple[str, type[Case], Validati
     return out
 
 
-def validate(quick: bool = False, log: Any = None) -> list[dict[str, Any]]:
+def cached_run(case: Case, t_end: float, out: Path | None) -> dict[str, Any]:
+    """:func:`~pysph_lite.runner.run_case` writing to ``out``, or the summary already there
+    if it records a completed run of the same parameters to ``t_end``."""
+    if out is not None and (out / "summary.json").exists():
+        summary = json.loads((out / "summary.json").read_text())
+        if (summary.get("status") == "completed"
+                and summary.get("parameters") == json.loads(json.dumps(case.parameters()))
+                and math.isclose(summary.get("t", -1.0), t_end, rel_tol=1e-12)):
+            return summary
+    return run_case(case, t_end=t_end, out=out)
+
+
+def validate(quick: bool = False, log: Any = None,
+             cache_dir: str | Path | None = None) -> list[dict[str, Any]]:
     """Run every validation run; one result row per run (``passed`` True/False).
 
-    Runs sharing a case, preset, parameters and end time are run once.
+    Runs sharing a case, preset, parameters and end time are run once. With
+    ``cache_dir`` each run writes its files there and a completed run found
+    there is reused.
     """
     rows = []
     done: dict[tuple, dict[str, Any]] = {}
@@ -41,8 +59,12 @@ def validate(quick: bool = False, log: Any = None) -> list[dict[str, Any]]:
         if key not in done:
             start = time.perf_counter()
             case = cls(preset=run.preset, **run.params)
+            out = None
+            if cache_dir is not None:
+                extra = "".join(f"-{k}{v}" for k, v in sorted(run.params.items()))
+                out = Path(cache_dir) / f"{name}-{run.preset}{extra}-t{run.t_end:g}"
             try:
-                done[key] = run_case(case, t_end=run.t_end, plot=False)
+                done[key] = cached_run(case, run.t_end, out)
             except SimulationDiverged as exc:
                 done[key] = {"errors": [], "status": "diverged", "message": str(exc)}
             done[key]["_wall"] = time.perf_counter() - start
@@ -73,4 +95,4 @@ def validation_table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["validate", "validation_runs", "validation_table"]
+__all__ = ["cached_run", "validate", "validation_runs", "validation_table"]

@@ -1,0 +1,167 @@
+"""Regenerate docs/validation.md and its figures from runs of pysph_lite.
+
+    python docs/generate_validation.py [--cache DIR] [--poiseuille-levels N] [--couette-levels N]
+
+Runs ``validate`` (all runs), every channel preset at the paper's resolution,
+the literal-reading experiments of docs/poiseuille.md, and ``convergence`` for
+the default preset of both channel cases. Runs are kept in ``--cache``
+(default ``.validation-cache/``, not committed) and reused when their
+parameters match, so a convergence level can be computed beforehand, e.g.
+``pysph-lite run poiseuille --ny 164 --nx 84 --out DIR/level2`` with
+DIR = ``.validation-cache/poiseuille-default-convergence-ny41``.
+Writes docs/validation.md and PNGs in docs/img/.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from pathlib import Path
+
+from pysph_lite import registry
+from pysph_lite.convergence import ConvergenceStudy, convergence_table
+from pysph_lite.validation import cached_run, validate, validation_table
+
+DOCS = Path(__file__).resolve().parent
+IMG = DOCS / "img"
+
+#: docs/poiseuille.md: which wall ingredient does what (ny = 41, t = 1 s).
+SEED_VARIANTS = [
+    ("rows on the plates, v = 0, ε by eq. (13) (the `seed` preset)", {}),
+    ("rows on the plates, v extrapolated, ε by eq. (13)",
+     {"wall": "mls_wall", "ghost_velocity": "extrapolated", "ghost_gradient": "sph"}),
+    ("rows on the plates, v = 0, ε of the fitted quadratic",
+     {"wall": "mls_wall", "ghost_velocity": "wall", "ghost_gradient": "extrapolated"}),
+    ("rows on the plates, v and ε of the fitted quadratic", {"wall": "mls_wall"}),
+    ("staggered rows, v = 0, ε by eq. (13)", {"placement": "staggered"}),
+    ("staggered rows, v extrapolated, ε by eq. (13)",
+     {"placement": "staggered", "wall": "mls_wall", "ghost_velocity": "extrapolated",
+      "ghost_gradient": "sph"}),
+    ("staggered rows, v = 0, ε of the fitted quadratic",
+     {"placement": "staggered", "wall": "mls_wall", "ghost_velocity": "wall",
+      "ghost_gradient": "extrapolated"}),
+    ("staggered rows, v and ε of the fitted quadratic (`seed-walls-fixed`)",
+     {"placement": "staggered", "wall": "mls_wall"}),
+]
+
+
+def pct(x: float) -> str:
+    return f"{100 * x:.3g}" if x >= 1e-4 else f"{100 * x:.2g}"
+
+
+def errors_row(summary: dict, metric: str) -> str:
+    return " | ".join(pct(e[metric]) for e in summary["errors"])
+
+
+def run_dir(cache: Path, name: str, preset: str, params: dict, t_end: float) -> Path:
+    extra = "".join(f"-{k}{v}" for k, v in sorted(params.items()))
+    return cache / f"{name}-{preset}{extra}-t{t_end:g}"
+
+
+def log(msg: str) -> None:
+    print(f"generate_validation: {msg}", file=sys.stderr, flush=True)
+
+
+def presets_section(cache: Path, name: str, lines: list[str]) -> None:
+    cls = registry.get("cases", name)
+    times = cls.report_times
+    lines += [f"### {name}", "",
+              "| preset | " + " | ".join(f"L2 t={t:g}" for t in times) + " | "
+              + " | ".join(f"L∞ t={t:g}" for t in times) + " | steps | wall time (s) |",
+              "|---|" + "---:|" * (2 * len(times) + 2)]
+    for preset in cls.presets:
+        case = cls(preset=preset)
+        out = run_dir(cache, name, preset, {}, 1.0)
+        summary = cached_run(case, 1.0, out)
+        log(f"{name} / {preset}: done")
+        lines.append(f"| `{preset}` | {errors_row(summary, 'l2')} | "
+                     f"{errors_row(summary, 'linf')} | {summary['steps']} | "
+                     f"{summary['wall_time_s']:.0f} |")
+        if preset in ("default", "seed-walls-fixed", "seed") and (out / f"{name}.png").exists():
+            shutil.copy(out / f"{name}.png", IMG / f"{name}-{preset}.png")
+    lines += ["", "Errors in % of the velocity scale at ny = 41, nx = 21, t = 1 s "
+              "(`pysph-lite run " + name + " --preset P`).", ""]
+    for preset in ("default", "seed-walls-fixed", "seed"):
+        if (IMG / f"{name}-{preset}.png").exists():
+            lines.append(f"![{name}, preset {preset}](img/{name}-{preset}.png)")
+    lines.append("")
+
+
+def convergence_section(cache: Path, name: str, ny: int, nx: int, levels: int,
+                        lines: list[str]) -> None:
+    cls = registry.get("cases", name)
+    out = cache / f"{name}-default-convergence-ny{ny}"
+    level0 = out / "level0"
+    first = run_dir(cache, name, "default", {}, 1.0) / "summary.json"
+    if ny == 41 and not (level0 / "summary.json").exists() and first.exists():
+        level0.mkdir(parents=True, exist_ok=True)
+        shutil.copy(first, level0 / "summary.json")
+    study = ConvergenceStudy(cls(ny=ny, nx=nx), levels, 1.0, resume=True).run(out=out, log=log)
+    png = f"{name}-convergence-ny{ny}.png"
+    shutil.copy(out / "convergence.png", IMG / png)
+    lines += [f"### {name}, preset `default`, from ny = {ny}", "",
+              f"`pysph-lite convergence {name} --levels {levels} --ny {ny} --nx {nx}` (errors "
+              "in %, order = log2 of the error ratio to the coarser level):", "", "```",
+              convergence_table(study), "```", "", f"![convergence of {name}](img/{png})", ""]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--cache", default=".validation-cache")
+    parser.add_argument("--poiseuille-levels", type=int, default=3,
+                        help="levels from the paper's ny = 41 (0: skip)")
+    args = parser.parse_args()
+    cache = Path(args.cache)
+    IMG.mkdir(exist_ok=True)
+    lines = [
+        "# Validation",
+        "",
+        "Generated by `python docs/generate_validation.py` from runs of this version of "
+        "pysph_lite; do not edit by hand. All errors are relative to the case's velocity "
+        "scale (v0 for Poiseuille, the plate velocity U for Couette), over all fluid "
+        "particles: L2 is the root mean square, L∞ the maximum.",
+        "",
+        "## `pysph-lite validate`",
+        "",
+    ]
+    rows = validate(log=log, cache_dir=cache)
+    lines += ["```", validation_table(rows), "```", "", "Why these tolerances:", ""]
+    seen = set()
+    for r in rows:
+        key = (r["case"], r["preset"], r["reason"])
+        if key not in seen:
+            seen.add(key)
+            lines.append(f"* {r['case']} / `{r['preset']}`: {r['reason']}.")
+    lines += ["", "## Presets at the paper's resolution", ""]
+    for name in ("poiseuille", "couette"):
+        presets_section(cache, name, lines)
+    lines += ["## The literal reading of the paper, ingredient by ingredient", "",
+              "Poiseuille, the paper's equations (summation density, strain-rate viscosity, "
+              "p = c²ρ, XSPH, leapfrog, cubic B-spline at h = 2.2 Δ), ny = 41; what the "
+              "virtual particles carry and where the rows sit vary (see "
+              "[poiseuille.md](poiseuille.md)). L2 / L∞ in %:", "",
+              "| walls | t = 0.0225 | t = 0.045 | t = 0.1125 | t = 1 |",
+              "|---|---:|---:|---:|---:|"]
+    cls = registry.get("cases", "poiseuille")
+    for label, params in SEED_VARIANTS:
+        out = run_dir(cache, "poiseuille", "seed", params, 1.0)
+        summary = cached_run(cls(preset="seed", **params), 1.0, out)
+        log(f"seed variant {label}: done")
+        cells = " | ".join(f"{pct(e['l2'])} / {pct(e['linf'])}" for e in summary["errors"])
+        lines.append(f"| {label} | {cells} |")
+    lines += ["", "## Convergence", "",
+              "Spacing halved at fixed h/Δ (ny and nx doubled). In the default preset the "
+              "steady profile is an exact discrete equilibrium, so the error keeps falling "
+              "at every report time, steady state included.", ""]
+    if args.poiseuille_levels:
+        convergence_section(cache, "poiseuille", 41, 21, args.poiseuille_levels, lines)
+    convergence_section(cache, "poiseuille", 10, 8, 3, lines)
+    convergence_section(cache, "couette", 10, 8, 3, lines)
+    (DOCS / "validation.md").write_text("\n".join(lines))
+    log("wrote docs/validation.md")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
