@@ -99,9 +99,10 @@ def volume_moment_sums(ctx: Evaluation, q: np.ndarray, odd: np.ndarray) -> np.nd
 
 def _geometry(ctx: Evaluation) -> dict:
     """Basis values, weights and the inverse moment matrices of one evaluation (cached)."""
+    # One set of weights per evaluation: the fit is exact for quadratics whatever the
+    # (positive) weights, so virtual densities reset later by a boundary need no refit.
     cache = _FITS.get(ctx.pairs)
-    # volumes enter the weights: a boundary may have reset virtual densities since
-    if cache is not None and np.array_equal(cache["rho"], ctx.particles.rho):
+    if cache is not None:
         return cache
     pairs, p = ctx.pairs, ctx.particles
     d, h = p.dim, ctx.h
@@ -124,7 +125,7 @@ def _geometry(ctx: Evaluation) -> dict:
         Minv[fl] = np.linalg.inv(M[fl])
     except np.linalg.LinAlgError:
         Minv[fl] = np.linalg.pinv(M[fl])
-    cache = {"rho": p.rho.copy(), "basis": basis, "wP": weight * mono[:n],
+    cache = {"basis": basis, "wP": weight * mono[:n],
              "odd": np.array([sum(a) % 2 == 1 for a in basis]), "Minv": Minv, "fits": []}
     _FITS[ctx.pairs] = cache
     return cache
