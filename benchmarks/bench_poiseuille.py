@@ -5,7 +5,7 @@ doubled twice at fixed h/Δ) for a fixed number of steps after a warm-up,
 single-threaded, and prints ms per step and fluid particle-steps per second.
 Timings on a shared machine are noisy: compare rows of one run as ratios.
 
-    python benchmarks/bench_poiseuille.py [--presets seed default] [--steps 200]
+    python benchmarks/bench_poiseuille.py [--presets seed morris default] [--steps 200]
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def measure(preset: str, ny: int, nx: int, steps: int) -> dict[str, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--presets", nargs="+", default=["seed", "default"])
+    parser.add_argument("--presets", nargs="+", default=["seed", "morris", "default"])
     parser.add_argument("--steps", type=int, default=200,
                         help="steps at 861 particles (fewer at larger sizes, same work)")
     args = parser.parse_args()

@@ -41,8 +41,7 @@ SEED_VARIANTS = [
     ("staggered rows, v = 0, ε of the fitted quadratic",
      {"placement": "staggered", "wall": "mls_wall", "ghost_velocity": "wall",
       "ghost_gradient": "extrapolated"}),
-    ("staggered rows, v and ε of the fitted quadratic (`seed-walls-fixed`)",
-     {"placement": "staggered", "wall": "mls_wall"}),
+    ("staggered rows, v and ε of the fitted quadratic (`seed-walls-fixed`)", None),
 ]
 
 
@@ -63,14 +62,15 @@ def log(msg: str) -> None:
     print(f"generate_validation: {msg}", file=sys.stderr, flush=True)
 
 
-def presets_section(cache: Path, name: str, lines: list[str]) -> None:
+def presets_section(cache: Path, name: str, lines: list[str],
+                    presets: tuple[str, ...] | None = None) -> None:
     cls = registry.get("cases", name)
     times = cls.report_times
     lines += [f"### {name}", "",
               "| preset | " + " | ".join(f"L2 t={t:g}" for t in times) + " | "
               + " | ".join(f"L∞ t={t:g}" for t in times) + " | steps | wall time (s) |",
               "|---|" + "---:|" * (2 * len(times) + 2)]
-    for preset in cls.presets:
+    for preset in presets or tuple(cls.presets):
         case = cls(preset=preset)
         out = run_dir(cache, name, preset, {}, 1.0)
         summary = cached_run(case, 1.0, out)
@@ -134,8 +134,8 @@ def main() -> int:
             seen.add(key)
             lines.append(f"* {r['case']} / `{r['preset']}`: {r['reason']}.")
     lines += ["", "## Presets at the paper's resolution", ""]
-    for name in ("poiseuille", "couette"):
-        presets_section(cache, name, lines)
+    presets_section(cache, "poiseuille", lines)
+    presets_section(cache, "couette", lines, ("default",))
     lines += ["## The literal reading of the paper, ingredient by ingredient", "",
               "Poiseuille, the paper's equations (summation density, strain-rate viscosity, "
               "p = c²ρ, XSPH, leapfrog, cubic B-spline at h = 2.2 Δ), ny = 41; what the "
@@ -145,8 +145,10 @@ def main() -> int:
               "|---|---:|---:|---:|---:|"]
     cls = registry.get("cases", "poiseuille")
     for label, params in SEED_VARIANTS:
-        out = run_dir(cache, "poiseuille", "seed", params, 1.0)
-        summary = cached_run(cls(preset="seed", **params), 1.0, out)
+        preset = "seed" if params is not None else "seed-walls-fixed"
+        params = params or {}
+        out = run_dir(cache, "poiseuille", preset, params, 1.0)
+        summary = cached_run(cls(preset=preset, **params), 1.0, out)
         log(f"seed variant {label}: done")
         cells = " | ".join(f"{pct(e['l2'])} / {pct(e['linf'])}" for e in summary["errors"])
         lines.append(f"| {label} | {cells} |")
@@ -157,7 +159,6 @@ def main() -> int:
     if args.poiseuille_levels:
         convergence_section(cache, "poiseuille", 41, 21, args.poiseuille_levels, lines)
     convergence_section(cache, "poiseuille", 10, 8, 3, lines)
-    convergence_section(cache, "couette", 10, 8, 3, lines)
     (DOCS / "validation.md").write_text("\n".join(lines))
     log("wrote docs/validation.md")
     return 0

@@ -147,12 +147,13 @@ def plot_convergence(study: dict[str, Any], path: Path, title: str = "") -> None
     fig, ax = plt.subplots(figsize=(6.0, 4.6), dpi=120)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     styles = {"l2": "-o", "linf": "--s"}
+    titles = {"l2": "L2", "linf": "L∞"}
     for k, _ in enumerate(results[0]["errors"]):
         t = results[0]["errors"][k]["t"]
         for m in metrics:
             err = [100 * r["errors"][k][m] for r in results if k < len(r["errors"])]
             ax.loglog(h[:len(err)], err, styles.get(m, ":^"), color=colors[k % len(colors)],
-                      ms=4, label=f"t = {t:g} s, {m.upper()}")
+                      ms=4, label=f"t = {t:g} s, {titles.get(m, m)}")
     # second-order guide through the finest L2 point of the first report time
     ref = 100 * results[-1]["errors"][0][metrics[0]]
     ax.loglog(h, [ref * (x / h[-1]) ** 2 for x in h], ":", color="grey", label="slope 2")
