@@ -15,12 +15,14 @@ Writes docs/validation.md and PNGs in docs/img/.
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 import sys
 from pathlib import Path
 
 from pysph_lite import registry
 from pysph_lite.convergence import ConvergenceStudy, convergence_table
+from pysph_lite.errors import SimulationDiverged
 from pysph_lite.validation import cached_run, validate, validation_table
 
 DOCS = Path(__file__).resolve().parent
@@ -56,6 +58,20 @@ def errors_row(summary: dict, metric: str) -> str:
 def run_dir(cache: Path, name: str, preset: str, params: dict, t_end: float) -> Path:
     extra = "".join(f"-{k}{v}" for k, v in sorted(params.items()))
     return cache / f"{name}-{preset}{extra}-t{t_end:g}"
+
+
+def run_or_diverged(case, out: Path) -> dict:
+    """The cached or new run; a run that diverged gives its summary up to then."""
+    previous = out / "summary.json"
+    if previous.exists():
+        summary = json.loads(previous.read_text())
+        if (summary.get("status") == "diverged"
+                and summary.get("parameters") == json.loads(json.dumps(case.parameters()))):
+            return summary
+    try:
+        return cached_run(case, 1.0, out)
+    except SimulationDiverged:
+        return json.loads(previous.read_text())
 
 
 def log(msg: str) -> None:
@@ -148,9 +164,12 @@ def main() -> int:
         preset = "seed" if params is not None else "seed-walls-fixed"
         params = params or {}
         out = run_dir(cache, "poiseuille", preset, params, 1.0)
-        summary = cached_run(cls(preset=preset, **params), 1.0, out)
-        log(f"seed variant {label}: done")
+        summary = run_or_diverged(cls(preset=preset, **params), out)
+        log(f"seed variant {label}: {summary['status']}")
         cells = " | ".join(f"{pct(e['l2'])} / {pct(e['linf'])}" for e in summary["errors"])
+        if summary["status"] != "completed":
+            missing = len(cls.report_times) - len(summary["errors"])
+            cells += f" | diverged at t = {summary['t']:.3g} s" + " | –" * (missing - 1)
         lines.append(f"| {label} | {cells} |")
     lines += ["", "## Convergence", "",
               "Spacing halved at fixed h/Δ (ny and nx doubled). In the default preset the "
