@@ -84,7 +84,8 @@ def presets_section(cache: Path, name: str, lines: list[str],
     times = cls.report_times
     lines += [f"### {name}", "",
               "| preset | " + " | ".join(f"L2 t={t:g}" for t in times) + " | "
-              + " | ".join(f"L∞ t={t:g}" for t in times) + " | steps | wall time (s) |",
+              + " | ".join(f"L∞ t={t:g}" for t in times)
+              + " | steps | wall time (s, shared machine) |",
               "|---|" + "---:|" * (2 * len(times) + 2)]
     for preset in presets or tuple(cls.presets):
         case = cls(preset=preset)

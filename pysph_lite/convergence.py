@@ -129,7 +129,7 @@ def convergence_table(study: dict[str, Any]) -> str:
             cells = ""
             for m in metrics:
                 order = "" if o is None else f"{o[m]:6.2f}"
-                cells += f"  {100 * e[m]:>11.5f}  {order:>6}"
+                cells += f"  {100 * e[m]:>11.4g}  {order:>6}"
             lines.append(f"{res['level']:>5}  {res['spacing']:>11.4g}  {e['t']:>8.4g}{cells}")
     return "\n".join(lines)
 

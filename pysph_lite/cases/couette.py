@@ -88,7 +88,8 @@ class CouetteCase(ChannelCase):
 
     @classmethod
     def validation(cls) -> tuple[ValidationRun, ...]:
-        accept = "the acceptance bar for the default preset at ny = 41 (0.1 % of U)"
+        accept = ("the acceptance bar at ny = 41, L2 <= 0.1 % of U at every report time "
+                  "(the default preset reaches 0.034 %)")
         return (
             ValidationRun("default", 0.045, "l2", 1e-3, accept, quick=True),
             ValidationRun("default", 1.0, "l2", 1e-3, accept),

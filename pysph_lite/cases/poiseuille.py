@@ -105,13 +105,14 @@ class PoiseuilleCase(ChannelCase):
 
     @classmethod
     def validation(cls) -> tuple[ValidationRun, ...]:
-        accept = ("the acceptance bar at the paper's resolution: the default preset reaches "
-                  "about a third of it (0.07 % / 0.10 %)")
+        accept = ("the acceptance bar at the paper's resolution, L2 <= 0.1 % and L∞ <= 0.3 % "
+                  "of v0 at every report time (the default preset reaches 0.025 % / 0.037 %)")
         return (
             ValidationRun("default", 0.045, "l2", 1e-3, accept, quick=True),
             ValidationRun("default", 0.045, "linf", 3e-3, accept, quick=True),
             ValidationRun("default", 1.0, "l2", 1e-3, accept),
             ValidationRun("default", 1.0, "linf", 3e-3, accept),
             ValidationRun("seed-walls-fixed", 1.0, "l2", 1e-2,
-                          "the paper's own formulation: 1 % of v0 (it reaches 0.3 %)"),
+                          "the paper's own equations made accurate: 1 % of v0, fifty times "
+                          "below the literal reading's 49 % (it reaches 0.24 %)"),
         )
