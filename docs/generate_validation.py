@@ -74,6 +74,23 @@ def run_or_diverged(case, out: Path) -> dict:
         return json.loads(previous.read_text())
 
 
+def sheared_residual(preset: str, ny: int, nx: int) -> float:
+    """max |Dv_x/Dt| / F for the exact steady Poiseuille profile on randomly slid rows."""
+    import numpy as np
+
+    case = registry.get("cases", "poiseuille")(preset=preset, ny=ny, nx=nx)
+    sim = case.build()
+    p = sim.particles
+    fl = p.fluid
+    rng = np.random.default_rng(0)
+    rows = np.round(p.x[:, 1] / case.spacing, 6)
+    for y in np.unique(rows[fl]):
+        sel = fl & (rows == y)
+        p.x[sel, 0] = (p.x[sel, 0] + rng.uniform(0, case.spacing)) % case.length
+    p.v[fl, 0] = case.F / (2 * case.nu) * p.x[fl, 1] * (case.l - p.x[fl, 1])
+    return float(np.abs(sim.accelerations().dvdt[fl, 0]).max() / case.F)
+
+
 def log(msg: str) -> None:
     print(f"generate_validation: {msg}", file=sys.stderr, flush=True)
 
@@ -176,6 +193,15 @@ def main() -> int:
               "Spacing halved at fixed h/Δ (ny and nx doubled). In the default preset the "
               "steady profile is an exact discrete equilibrium, so the error keeps falling "
               "at every report time, steady state included.", ""]
+    lines += ["### Steady profile on a sheared lattice", "",
+              "The exact steady Poiseuille profile on rows slid along x by random fractions "
+              "of the spacing (what every shear flow does to the particles): largest "
+              "acceleration left, in units of F. Zero means a discrete equilibrium.", "",
+              "| ny × nx | `default` | `morris` |", "|---|---:|---:|"]
+    for ny, nx in ((41, 21), (82, 42), (164, 84)):
+        lines.append(f"| {ny} × {nx} | {sheared_residual('default', ny, nx):.1e} | "
+                     f"{sheared_residual('morris', ny, nx):.1e} |")
+    lines.append("")
     if args.poiseuille_levels:
         convergence_section(cache, "poiseuille", 41, 21, args.poiseuille_levels, lines)
     convergence_section(cache, "poiseuille", 10, 8, 3, lines)
