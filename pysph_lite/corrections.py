@@ -4,16 +4,16 @@ For every fluid particle ``a``, the differences ``f_b - f_a`` over its
 neighbours are fitted by weighted least squares with the monomials of
 degree 1 and 2 of ``s = (x_b - x_a)/h``::
 
-    minimise  Σ_b w_ab (f_b - f_a - Σ_n c_n s_n(r_ab))²,   w_ab = V_b k(r_ab),
-    k(r) = -2 h² (dW/dr)/r >= 0,  V_b = m_b/ρ_b.
+    minimise  Σ_b w_ab (f_b - f_a - Σ_n c_n s^α_n)²,
+    w_ab = V_b k(r_ab) / |s|²,   k(r) = -2 h² (dW/dr)/r >= 0,   V_b = m_b/ρ_b.
 
-The linear coefficients are ``h ∇f`` and the quadratic ones ``h² ∂²f/2`` (for
-the squares); both are exact for every quadratic field on any arrangement of
-particles with a non-degenerate neighbourhood. The weights are those of the
-Morris et al. (1997) Laplacian: on a regular lattice the fitted Laplacian is a
-positive-weight sum ``Σ_b β V_b k |s|² (f_b - f_a)``, so it keeps the
-Morris operator's stability, but unlike it carries no lattice-sum error and
-no error when rows of particles slide past each other.
+The linear coefficients are ``h ∇f`` and those of the squares
+``h² ∂²f/∂x_k² / 2``: exact for every quadratic field on any arrangement of
+particles with a non-degenerate neighbourhood. On a regular lattice the
+fitted Laplacian is a positive multiple of ``Σ_b w_ab |s|² (f_b - f_a)``,
+i.e. Morris et al.'s (1997) sum ``Σ_b V_b k (f_b - f_a)/h²``, so it keeps that
+operator's compact stencil and stability limit; unlike it, it carries no
+lattice-sum error and no error when rows of particles slide past each other.
 
 The moment matrix depends on positions and volumes only; it is built once
 per force evaluation and shared by every operator that asks for a fit

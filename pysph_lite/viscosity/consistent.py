@@ -10,8 +10,9 @@ error grows to O(10⁻³ |∇v| / h), and the steady state of a channel flow is 
 longer a discrete equilibrium.
 
 :class:`ConsistentLaplacianViscosity` takes ``∇²v`` from the local quadratic
-least-squares fit of :mod:`pysph_lite.corrections` with Morris's weights:
-exact for every quadratic field, whatever the particle positions and volumes.
+least-squares fit of :mod:`pysph_lite.corrections`, weighted so that on a
+regular lattice it is Morris's sum: exact for every quadratic field,
+whatever the particle positions and volumes.
 """
 
 from __future__ import annotations
