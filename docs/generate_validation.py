@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shutil
 import sys
 from pathlib import Path
@@ -140,11 +141,43 @@ def convergence_section(cache: Path, name: str, ny: int, nx: int, levels: int,
               convergence_table(study), "```", "", f"![convergence of {name}](img/{png})", ""]
 
 
+def transient_section(cache: Path, resolutions: list[int], lines: list[str]) -> None:
+    """Finer Poiseuille runs to the last transient report time, after the ny = 41, 82 levels."""
+    cls = registry.get("cases", "poiseuille")
+    conv = cache / "poiseuille-default-convergence-ny41"
+    runs = [(41, 21, cls(), 1.0, conv / "level0"),
+            (82, 42, cls(ny=82, nx=42), 1.0, conv / "level1")]
+    for ny in resolutions:
+        nx = 21 * ny // 41
+        params = {"ny": ny, "nx": nx}
+        runs.append((ny, nx, cls(**params), 0.1125,
+                     run_dir(cache, "poiseuille", "default", params, 0.1125)))
+    lines += ["### poiseuille, preset `default`, transient at finer spacings", "",
+              "`pysph-lite run poiseuille --ny NY --nx NX [--t-end 0.1125]`; L2 / L∞ in %, "
+              "observed order of L2 against the previous row:", "",
+              "| ny × nx | t = 0.0225 | t = 0.045 | t = 0.1125 |", "|---|---:|---:|---:|"]
+    prev = None
+    for ny, nx, case, t_end, out in runs:
+        errs = [e for e in cached_run(case, t_end, out)["errors"] if e["t"] <= 0.1125 + 1e-12]
+        cells = []
+        for k, e in enumerate(errs):
+            cell = f"{100 * e['l2']:.4g} / {100 * e['linf']:.4g}"
+            if prev is not None:
+                order = math.log(prev[1][k]["l2"] / e["l2"]) / math.log(ny / prev[0])
+                cell += f" ({order:.2f})"
+            cells.append(cell)
+        lines.append(f"| {ny} × {nx} | " + " | ".join(cells) + " |")
+        prev = (ny, errs)
+    lines.append("")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--cache", default=".validation-cache")
     parser.add_argument("--poiseuille-levels", type=int, default=3,
                         help="levels from the paper's ny = 41 (0: skip)")
+    parser.add_argument("--transient-ny", type=int, nargs="*", default=[],
+                        help="extra Poiseuille resolutions run to t = 0.1125 s only")
     args = parser.parse_args()
     cache = Path(args.cache)
     IMG.mkdir(exist_ok=True)
@@ -204,6 +237,8 @@ def main() -> int:
     lines.append("")
     if args.poiseuille_levels:
         convergence_section(cache, "poiseuille", 41, 21, args.poiseuille_levels, lines)
+    if args.transient_ny:
+        transient_section(cache, args.transient_ny, lines)
     convergence_section(cache, "poiseuille", 10, 8, 3, lines)
     (DOCS / "validation.md").write_text("\n".join(lines))
     log("wrote docs/validation.md")
