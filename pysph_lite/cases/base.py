@@ -12,7 +12,13 @@ Hooks used by the tools
   that has an exact solution: a tuple of :class:`ValidationRun` (preset,
   parameters, end time, metric, tolerance and the reason for the tolerance;
   ``quick=True`` marks the runs of ``validate --quick``). A case without an
-  exact solution returns ``()``, the default.
+  exact solution returns ``()``, the default. For example::
+
+      @classmethod
+      def validation(cls):
+          why = "acceptance bar: 0.1 % of U at n = 32 (reached: 0.02 %)"
+          return (ValidationRun("default", 0.1, "l2", 1e-3, why, params={"n": 32},
+                                quick=True),)
 * :meth:`Case.refine` -- the same case with the particle spacing divided by
   an integer factor at fixed h/Δ (``pysph-lite convergence``); and
   :meth:`Case.resolution`, the spacing (m) it is plotted against.
