@@ -304,7 +304,7 @@ class Simulation:
         group = np.full(self.particles.n, -1, dtype=np.int64)
         for k, bc in enumerate(self.boundaries):
             idx = getattr(bc, "indices", None)
-            if not type(bc).virtual_pairs and idx is not None:
+            if not bc.virtual_pairs and idx is not None:
                 group[np.asarray(idx)] = k
         return group if (group >= 0).any() else None
 

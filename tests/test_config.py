@@ -18,7 +18,7 @@ from pysph_lite.runner import run_case
 BASE = """
 [case]
 name = "poiseuille"
-preset = "default"
+preset = "morris"
 
 [case.parameters]
 ny = 11
@@ -49,7 +49,7 @@ def test_a_configuration_builds_the_case_with_its_overrides(tmp_path):
         density_band = [0.8, 1.25]
     """))
     case, sim = cfg.build()
-    assert case == PoiseuilleCase(ny=11, nx=11)
+    assert case == PoiseuilleCase(preset="morris", ny=11, nx=11)
     assert type(sim.viscosity).__name__ == "MorrisViscosity" and sim.viscosity.eta == 0.01
     assert sim.viscosity.mu == pytest.approx(1e-3)  # kept from the case
     assert type(sim.eos).__name__ == "TaitEOS"

@@ -48,7 +48,7 @@ def assert_close(a: Particles, b: Particles, fields=("x", "v", "rho", "p")) -> N
         assert np.max(np.abs(A - B)) <= TOL * scale, (name, np.max(np.abs(A - B)) / scale)
 
 
-@pytest.mark.parametrize("preset", ["seed", "default"])
+@pytest.mark.parametrize("preset", ["seed", "seed-walls-fixed", "morris"])
 def test_poiseuille_presets_agree(preset):
     a, b = run_both(lambda be, **kw: PoiseuilleCase(preset=preset, backend=be).build())
     assert_close(a, b)
@@ -109,10 +109,10 @@ def test_kernel_without_scalar_runs_on_the_fast_path():
 
 def test_adami_wall_agrees():
     def make(backend, **kw):
-        base = PoiseuilleCase(preset="default", ny=21, nx=11).build()
-        walls = [b for b in base.boundaries if not isinstance(b, PeriodicBoundary)]
-        adami = AdamiWall(indices=walls[0].indices)
-        return rebuilt(base, boundaries=[base.boundaries[0], adami], backend=backend)
+        base = PoiseuilleCase(preset="morris", ny=21, nx=11).build()
+        walls = [AdamiWall(indices=b.indices) for b in base.boundaries
+                 if not isinstance(b, PeriodicBoundary)]
+        return rebuilt(base, boundaries=[base.boundaries[0], *walls], backend=backend)
 
     a, b = run_both(make, steps=60)
     assert_close(a, b)

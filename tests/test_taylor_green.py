@@ -173,12 +173,11 @@ def test_initial_state_is_the_exact_solution():
 
 def test_validation_entries_are_runnable():
     entries = TaylorGreenCase.validation()
-    assert entries
+    assert entries and any(e.quick for e in entries)
     for e in entries:
-        assert set(e) == {"preset", "params", "t_end", "metric", "tolerance", "why"}
-        case = TaylorGreenCase(preset=e["preset"], **e["params"])
-        assert e["metric"] in case.errors(case.build())
-        assert 0 < e["tolerance"] < 1 and e["t_end"] > 0 and len(e["why"]) > 40
+        case = TaylorGreenCase(preset=e.preset, **e.params)
+        assert e.metric in case.errors(case.build())
+        assert 0 < e.tolerance < 1 and e.t_end > 0 and len(e.reason) > 40
 
 
 @pytest.mark.parametrize(

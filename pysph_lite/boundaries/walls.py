@@ -289,22 +289,39 @@ class ExtrapolatedWall(WallBoundary):
         Polynomial degree, 1 or 2.
     radius:
         Fit radius in units of the kernel support radius.
+    ghost_velocity:
+        ``"extrapolated"``: virtual particles carry the fitted velocity (default);
+        ``"wall"``: they carry the wall velocity (as :class:`FixedWall`), while
+        the fit still supplies pressure and velocity gradient.
+    ghost_gradient:
+        ``"extrapolated"``: with a strain-rate viscosity, virtual particles get
+        the gradient of the fitted polynomial (default); ``"sph"``: they keep
+        the SPH estimate (eq. 13) from their neighbours' velocities.
     """
 
     #: Its fit and ghost sums have compiled versions (:mod:`pysph_lite.fast.walls`).
     fast_native = True
-    #: Velocity gradient, pressure and density of the virtual particles come from the fit.
-    virtual_pairs = False
 
     surface_points: np.ndarray = attrs.field(kw_only=True, converter=_points)
     order: int = attrs.field(default=2, kw_only=True, validator=one_of((1, 2)))
     radius: float = attrs.field(default=1.0, kw_only=True, validator=positive)
+    ghost_velocity: str = attrs.field(default="extrapolated", kw_only=True,
+                                      validator=one_of(("extrapolated", "wall")))
+    ghost_gradient: str = attrs.field(default="extrapolated", kw_only=True,
+                                      validator=one_of(("extrapolated", "sph")))
     _offset: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
     _normal: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
     _fluid_idx: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
     _exps: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
     _search: CrossSearch | None = attrs.field(default=None, init=False, repr=False)
     _coef: tuple[np.ndarray, ...] | None = attrs.field(default=None, init=False, repr=False)
+
+    @property
+    def virtual_pairs(self) -> bool:  # type: ignore[override]
+        """Pairs of two virtual particles matter only to an SPH velocity gradient of
+        non-uniform virtual velocities (``ghost_gradient="sph"``); pressure and density
+        come from the fit."""
+        return self.ghost_gradient == "sph" and self.ghost_velocity != "wall"
 
     def prepare(self, particles: Particles) -> None:
         super().prepare(particles)
@@ -428,6 +445,9 @@ class ExtrapolatedWall(WallBoundary):
 
     def set_velocity(self, ctx: Evaluation) -> None:
         assert self._coef is not None
+        if self.ghost_velocity == "wall":
+            ctx.particles.v[self.indices] = self.velocity
+            return
         if ctx.fast:
             from ..fast.walls import ghost_velocity
 
@@ -452,6 +472,8 @@ class ExtrapolatedWall(WallBoundary):
 
     def set_velocity_gradient(self, ctx: Evaluation, G: np.ndarray) -> None:
         assert self._coef is not None and self.velocity is not None
+        if self.ghost_gradient == "sph":
+            return
         k, f, _, beta = self._coef[:4]
         if ctx.fast:
             from ..fast.walls import ghost_gradient

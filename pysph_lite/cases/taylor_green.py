@@ -62,7 +62,7 @@ from ..errors import ConfigurationError
 from ..particles import Particles, lattice
 from ..simulation import Simulation
 from ..validators import finite, int_at_least, non_negative, optional_positive, positive
-from .base import Case
+from .base import Case, ValidationRun
 
 #: Times (s) at which errors are reported; the early ones show when the unshifted run fails.
 REPORT_TIMES = (0.1, 0.2, 0.5, 1.0, 1.5, 2.0)
@@ -293,12 +293,8 @@ class TaylorGreenCase(Case):
                 "vx": p.v[fl, 0].copy(), "vy": p.v[fl, 1].copy()}
 
     @classmethod
-    def validation(cls) -> list[dict[str, Any]]:
-        """Runs that check the case against its exact solution at modest resolution.
-
-        Each entry: preset, case parameters, end time, the metric checked at
-        the end time, its tolerance (relative) and why that tolerance.
-        """
+    def validation(cls) -> list[ValidationRun]:
+        """Runs that check the case against its exact solution at modest resolution."""
         why_decay = (
             "The semi-discrete damping of the Taylor-Green mode by the Morris viscous "
             "operator (cubic spline, h = 1.3 dx) on the regular lattice is 0.6 % too strong "
@@ -310,11 +306,19 @@ class TaylorGreenCase(Case):
             "A decay-rate error δ alone gives an amplitude error |b| t δ = 1.6 δ at t = 2, "
             "3.2 % for δ = 2 %; 4 % adds some room for the velocity noise of the "
             "particle set.")
+        why_quick = (
+            "At 20² the smoothing error of the Laplacian, (k h)²/8 with k h = 2π·1.3/20, "
+            "is about 2.8 % of the decay rate; 5 % adds room for the lattice-sum error. "
+            "L1 to 4 %: the decay error over t = 0.5 (|b| t = 3.9) gives at most 2 %.")
         return [
-            {"preset": "default", "params": {"nx": 50}, "t_end": 2.0, "metric": "decay",
-             "tolerance": 0.02, "why": why_decay},
-            {"preset": "default", "params": {"nx": 50}, "t_end": 2.0, "metric": "l1",
-             "tolerance": 0.04, "why": why_l1},
+            ValidationRun(preset="default", params={"nx": 20, "ny": 20}, t_end=0.5,
+                          metric="decay", tolerance=0.05, reason=why_quick, quick=True),
+            ValidationRun(preset="default", params={"nx": 20, "ny": 20}, t_end=0.5,
+                          metric="l1", tolerance=0.04, reason=why_quick, quick=True),
+            ValidationRun(preset="default", params={"nx": 50, "ny": 50}, t_end=2.0,
+                          metric="decay", tolerance=0.02, reason=why_decay),
+            ValidationRun(preset="default", params={"nx": 50, "ny": 50}, t_end=2.0,
+                          metric="l1", tolerance=0.04, reason=why_l1),
         ]
 
     def plot(self, records: list[dict[str, Any]], path: Path) -> None:
