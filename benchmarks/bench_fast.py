@@ -80,7 +80,7 @@ def worker(preset: str, backend: str, threads: int, level: int, seconds: float) 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--presets", nargs="+", default=["seed", "default"])
+    parser.add_argument("--presets", nargs="+", default=["seed", "morris", "default"])
     parser.add_argument("--backends", nargs="+", default=["numpy", "numba"])
     parser.add_argument("--threads", nargs="+", type=int, default=[1, 2])
     parser.add_argument("--levels", nargs="+", type=int, default=sorted(LEVELS))

@@ -1,8 +1,8 @@
 """Time to solution: the paper's channel at 41 rows across, run to steady state (t = 1 s).
 
-Runs the ``default`` Poiseuille preset (fast path when numba is installed)
-and reports wall time, steps and the largest L2 / L∞ error at the report
-times. If PySPH is importable by ``--pysph-python`` (default: this
+Runs Poiseuille presets (``morris`` and ``default`` unless told otherwise;
+the fast path where numba is installed and the preset supports it) and
+reports wall time, steps and the largest L2 / L∞ error at the report times. If PySPH is importable by ``--pysph-python`` (default: this
 interpreter), it also runs PySPH's own Poiseuille example
 (``pysph.examples.poiseuille``: transport-velocity formulation, quintic
 kernel, h = Δx) at the same resolution, one thread, in the same session.
@@ -48,11 +48,11 @@ PYSPH_DRIVER = textwrap.dedent("""
 """)
 
 
-def run_pysph_lite() -> dict:
+def run_pysph_lite(preset: str) -> dict:
     from pysph_lite.cases.poiseuille import PoiseuilleCase
     from pysph_lite.runner import run_case
 
-    case = PoiseuilleCase(preset="default")
+    case = PoiseuilleCase(preset=preset)
     sim_backend = case.build().backend_in_use
     t0 = time.perf_counter()
     summary = run_case(case, t_end=1.0)
@@ -99,11 +99,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--pysph-python", default=sys.executable)
     parser.add_argument("--rows", type=int, default=41)
+    parser.add_argument("--presets", nargs="+", default=["morris", "default"])
     args = parser.parse_args()
-    ours = run_pysph_lite()
-    print(f"pysph_lite default preset ({ours['backend']}): {ours['n_fluid']} fluid particles, "
-          f"{ours['steps']} steps, {ours['wall_time_s']:.2f} s; L2 max over report times "
-          f"{100 * ours['l2']:.3f} %, at t = 1 s {100 * ours['l2_final']:.3f} % of v0", flush=True)
+    ours = {}
+    for preset in args.presets:
+        r = ours[preset] = run_pysph_lite(preset)
+        print(f"pysph_lite preset {preset} ({r['backend']}): {r['n_fluid']} fluid particles, "
+              f"{r['steps']} steps, {r['wall_time_s']:.2f} s; L2 max over report times "
+              f"{100 * r['l2']:.4f} %, at t = 1 s {100 * r['l2_final']:.4f} % of v0", flush=True)
     theirs = run_pysph(args.pysph_python, args.rows)
     if theirs is None:
         print("PySPH not available to", args.pysph_python, "(pip install pysph): no comparison")
@@ -111,8 +114,9 @@ def main() -> None:
     print(f"PySPH poiseuille example: {theirs['n_fluid']} fluid particles, {theirs['steps']} "
           f"steps, {theirs['wall_time_s']:.2f} s; L2 at steady state "
           f"{100 * theirs['l2_final']:.3f} % of v0")
-    print(f"time-to-solution ratio PySPH / pysph_lite: "
-          f"{theirs['wall_time_s'] / ours['wall_time_s']:.1f}")
+    for preset, r in ours.items():
+        print(f"time-to-solution ratio PySPH / pysph_lite {preset}: "
+              f"{theirs['wall_time_s'] / r['wall_time_s']:.1f}")
 
 
 if __name__ == "__main__":

@@ -159,7 +159,7 @@ def error_table(summary: dict[str, Any]) -> str:
     head = "".join(f"  {METRIC_TITLES.get(k, k) + ' (%)':>12}" for k in keys)
     lines = [f"{'t (s)':>10}{head}"]
     for row in rows:
-        lines.append(f"{row['t']:>10.4g}" + "".join(f"  {100 * row[k]:>12.4f}" for k in keys))
+        lines.append(f"{row['t']:>10.4g}" + "".join(f"  {100 * row[k]:>12.4g}" for k in keys))
     return "\n".join(lines)
 
 
