@@ -33,9 +33,15 @@ def rss_bytes() -> int:
 
 def worker(preset: str, backend: str, threads: int, level: int, seconds: float) -> dict:
     """Measure one configuration (runs inside the child process)."""
+    from pysph_lite import fast
     from pysph_lite.cases.poiseuille import PoiseuilleCase
 
-    if backend == "numba":  # compile everything on a tiny case first
+    if backend == "numba":
+        reason = fast.unsupported(PoiseuilleCase(preset=preset, ny=21, nx=11,
+                                                 backend="numpy").build())
+        if reason is not None:
+            return {"skipped": reason}
+        # compile everything on a tiny case first
         warm = PoiseuilleCase(preset=preset, ny=21, nx=11, backend="numba").build()
         for _ in range(3):
             warm.step(1e-5)
@@ -113,6 +119,10 @@ def main() -> None:
                               f"{out.stderr[-2000:]}", flush=True)
                         continue
                     r = json.loads(out.stdout.strip().splitlines()[-1])
+                    if "skipped" in r:
+                        print(f"{preset:<8}{backend:<8}{threads:>4}  no fast path: {r['skipped']}",
+                              flush=True)
+                        break
                     print(f"{r['preset']:<8}{r['backend']:<8}{r['threads']:>4}{r['n_fluid']:>9}"
                           f"{r['ms_per_step']:>11.3f}{r['pps']:>18.3e}"
                           f"{r['bytes_per_particle']:>16.0f}", flush=True)
