@@ -2,8 +2,9 @@
 
 Runs Poiseuille presets (``morris`` and ``default`` unless told otherwise;
 the fast path where numba is installed and the preset supports it) and
-reports wall time, steps and the largest L2 / L∞ error at the report times. If PySPH is importable by ``--pysph-python`` (default: this
-interpreter), it also runs PySPH's own Poiseuille example
+reports wall time, steps and the largest L2 / L∞ error at the report times.
+If PySPH is importable by ``--pysph-python`` (default: this interpreter),
+it also runs PySPH's own Poiseuille example
 (``pysph.examples.poiseuille``: transport-velocity formulation, quintic
 kernel, h = Δx) at the same resolution, one thread, in the same session.
 That example is this channel in scaled units (width 1, ν = 0.01,
