@@ -453,7 +453,7 @@ class Simulation:
         p = self.particles
         fl = self._fluid_idx
         rho_f = p.rho.take(fl)
-        c = float(np.max(self.eos.sound_speed(rho_f)))
+        c = self.eos.max_sound_speed(rho_f)
         if self._fast is not None:
             vmax = math.sqrt(self._fast.max_speed2())
         else:

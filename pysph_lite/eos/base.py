@@ -48,6 +48,12 @@ class EquationOfState(ABC):
         """Local sound speed sqrt(dp/dρ) (m/s); the default is the constant ``c``."""
         return np.full_like(np.asarray(rho, dtype=float), self.c)
 
+    def max_sound_speed(self, rho: np.ndarray) -> float:
+        """Largest sound speed over ``rho`` (m/s), for the CFL limit."""
+        if type(self).sound_speed is EquationOfState.sound_speed:
+            return float(self.c)  # constant: no array needed
+        return float(np.max(self.sound_speed(rho)))
+
     def density(self, p: np.ndarray) -> np.ndarray:
         """Density (kg/m³) at pressure ``p`` (Pa), where the inverse exists."""
         raise ConfigurationError(f"{type(self).__name__} has no inverse p -> rho")

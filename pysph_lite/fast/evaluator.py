@@ -133,8 +133,13 @@ class FastEvaluator:
     _loops: Any = attrs.field(default=None, init=False)
     _parallel: bool = attrs.field(default=False, init=False)
     _W0: float = attrs.field(default=0.0, init=False)
+    #: 1/h, σ/h^d, σ/h^(d+1) and the squared support radius.
+    _kernel_constants: tuple[float, float, float, float] = attrs.field(default=(0.0,) * 4,
+                                                                       init=False)
     _no_tau: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros((1, 1, 1)))
     _fluid: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.intp))
+    _mW0: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0))
+    _screen_limits: tuple | None = attrs.field(default=None, init=False)
     _virtual: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.intp))
 
     def __attrs_post_init__(self) -> None:
@@ -152,8 +157,11 @@ class FastEvaluator:
         if self._parallel:
             nb.set_num_threads(min(self.threads, nb.config.NUMBA_NUM_THREADS))
         self._W0 = float(k.W(0.0, sim.h))
+        s_w = k.sigma / sim.h**k.dim
+        self._kernel_constants = (1.0 / sim.h, s_w, s_w / sim.h, k.radius(sim.h) ** 2)
         self._no_tau = np.zeros((1, d, d))
         self._fluid = np.flatnonzero(sim.particles.fluid)
+        self._mW0 = sim.particles.m * self._W0  # self contribution to summation density
         self._virtual = np.flatnonzero(~sim.particles.fluid)
         if not self._compiled:
             log.info("kernel %s has no compiled shape: its values are computed by numpy",
@@ -228,9 +236,9 @@ class FastEvaluator:
         k = sim.kernel
         rho_sum = np.zeros(p.n)
         if self._compiled:
-            s_w = k.sigma / h**k.dim
             keep_F = self._F.size == self._W.size
-            args = (p.x, nb_.start, nb_.nbr, nb_.box_len, 1.0 / h, s_w, s_w / h, k.radius(h) ** 2,
+            inv_h, s_w, s_dw, rc2 = self._kernel_constants
+            args = (p.x, nb_.start, nb_.nbr, nb_.box_len, inv_h, s_w, s_dw, rc2,
                     p.m, self._W, self._F, self._G, self._act, self._beg, self._end, keep_F)
             if self._parallel:
                 bufs = np.empty((self._bounds.size - 1, p.n))
@@ -269,7 +277,8 @@ class FastEvaluator:
             self._run("continuity", (*pair, self._G, p.v, p.m), drhodt)
             drhodt[self._virtual] = 0.0
         else:
-            p.rho[self._fluid] = (p.m * self._W0 + rho_sum)[self._fluid]
+            rho_sum += self._mW0
+            p.rho[self._fluid] = rho_sum[self._fluid]
         p.p[:] = sim.eos.pressure(p.rho)
         for bc in sim.boundaries:
             bc.set_pressure(ctx)
@@ -307,18 +316,20 @@ class FastEvaluator:
         """True if the fluid is finite, in the density band and in bounds (one compiled pass)."""
         sim = self.sim
         p = sim.particles
-        d = p.dim
-        lo = np.full(d, -np.inf)
-        hi = np.full(d, np.inf)
-        if sim.bounds is not None:
-            open_axes = ~sim.box.periodic
-            lo[open_axes] = sim.bounds[0][open_axes]
-            hi[open_axes] = sim.bounds[1][open_axes]
-        rho_lo, rho_hi = -np.inf, np.inf
-        if sim.density_band is not None:
-            rho_lo = sim.density_band[0] * sim.eos.rho0
-            rho_hi = sim.density_band[1] * sim.eos.rho0
-        return bool(loops.screen(p.x, p.v, p.rho, p.p, self._fluid, rho_lo, rho_hi, lo, hi))
+        if self._screen_limits is None:
+            d = p.dim
+            lo = np.full(d, -np.inf)
+            hi = np.full(d, np.inf)
+            if sim.bounds is not None:
+                open_axes = ~sim.box.periodic
+                lo[open_axes] = sim.bounds[0][open_axes]
+                hi[open_axes] = sim.bounds[1][open_axes]
+            rho_lo, rho_hi = -np.inf, np.inf
+            if sim.density_band is not None:
+                rho_lo = sim.density_band[0] * sim.eos.rho0
+                rho_hi = sim.density_band[1] * sim.eos.rho0
+            self._screen_limits = (rho_lo, rho_hi, lo, hi)
+        return bool(loops.screen(p.x, p.v, p.rho, p.p, self._fluid, *self._screen_limits))
 
     def max_speed2(self) -> float:
         """Largest |v|² over the fluid, m²/s²."""
