@@ -138,7 +138,6 @@ class FastEvaluator:
                                                                        init=False)
     _no_tau: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros((1, 1, 1)))
     _fluid: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.intp))
-    _mW0: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0))
     _screen_limits: tuple | None = attrs.field(default=None, init=False)
     _virtual: np.ndarray = attrs.field(init=False, factory=lambda: np.empty(0, np.intp))
 
@@ -161,7 +160,6 @@ class FastEvaluator:
         self._kernel_constants = (1.0 / sim.h, s_w, s_w / sim.h, k.radius(sim.h) ** 2)
         self._no_tau = np.zeros((1, d, d))
         self._fluid = np.flatnonzero(sim.particles.fluid)
-        self._mW0 = sim.particles.m * self._W0  # self contribution to summation density
         self._virtual = np.flatnonzero(~sim.particles.fluid)
         if not self._compiled:
             log.info("kernel %s has no compiled shape: its values are computed by numpy",
@@ -277,7 +275,7 @@ class FastEvaluator:
             self._run("continuity", (*pair, self._G, p.v, p.m), drhodt)
             drhodt[self._virtual] = 0.0
         else:
-            rho_sum += self._mW0
+            rho_sum += p.m * self._W0
             p.rho[self._fluid] = rho_sum[self._fluid]
         p.p[:] = sim.eos.pressure(p.rho)
         for bc in sim.boundaries:
