@@ -62,17 +62,7 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
     else:
         registry.get("cases", args.target)
         cfg = RunConfig(case=args.target)
-    params = dict(cfg.parameters)
-    for item in args.set or []:
-        if "=" not in item:
-            raise ConfigurationError(f"--set expects KEY=VALUE, got {item!r}")
-        key, value = item.split("=", 1)
-        params[key.strip()] = _parse_value(value.strip())
-    for key in ("ny", "nx", "dt"):
-        value = getattr(args, key)
-        if value is not None:
-            params[key] = value
-    changes: dict[str, Any] = {"parameters": params}
+    changes: dict[str, Any] = {"parameters": _case_parameters(args, cfg.parameters)}
     if args.preset is not None:
         changes["preset"] = args.preset
     if args.t_end is not None:
@@ -200,10 +190,9 @@ def cmd_plugins(args: argparse.Namespace) -> int:
     return 0
 
 
-def _case_from_args(args: argparse.Namespace) -> Any:
-    """The case named by ``args.case`` with ``--preset``, ``--ny``, ``--nx``, ``--dt`` and
-    ``--set`` applied (validated like a configuration file's ``[case]`` table)."""
-    params: dict[str, Any] = {}
+def _case_parameters(args: argparse.Namespace, base: dict[str, Any]) -> dict[str, Any]:
+    """Case parameters ``base`` with ``--set KEY=VALUE``, ``--ny``, ``--nx`` and ``--dt`` applied."""
+    params = dict(base)
     for item in args.set or []:
         if "=" not in item:
             raise ConfigurationError(f"--set expects KEY=VALUE, got {item!r}")
@@ -213,10 +202,17 @@ def _case_from_args(args: argparse.Namespace) -> Any:
         value = getattr(args, key, None)
         if value is not None:
             params[key] = value
+    return params
+
+
+def _case_from_args(args: argparse.Namespace) -> Any:
+    """The case named by ``args.case`` with ``--preset`` and the parameter options applied
+    (validated like a configuration file's ``[case]`` table)."""
     changes: dict[str, Any] = {}
     if args.preset is not None:
         changes["preset"] = args.preset
-    return RunConfig(case=args.case, parameters=params, **changes).make_case()
+    return RunConfig(case=args.case, parameters=_case_parameters(args, {}),
+                     **changes).make_case()
 
 
 def cmd_convergence(args: argparse.Namespace) -> int:
