@@ -191,7 +191,7 @@ def cmd_plugins(args: argparse.Namespace) -> int:
 
 
 def _case_parameters(args: argparse.Namespace, base: dict[str, Any]) -> dict[str, Any]:
-    """Case parameters ``base`` with ``--set KEY=VALUE``, ``--ny``, ``--nx`` and ``--dt`` applied."""
+    """Case parameters ``base`` with ``--set KEY=VALUE``, ``--ny``, ``--nx``, ``--dt`` applied."""
     params = dict(base)
     for item in args.set or []:
         if "=" not in item:
