@@ -312,7 +312,7 @@ class RunConfig:
             for key in unknown:
                 close = difflib.get_close_matches(key, names, n=1, cutoff=0.6)
                 if close:
-                    hints.append(f"{key!r} -> {close[0]!r}")
+                    hints.append(f"{close[0]!r} for {key!r}")
             hint = f" (did you mean {', '.join(hints)}?)" if hints else ""
             raise ConfigurationError(
                 f"case {self.case!r} has no parameter(s) {', '.join(unknown)}{hint}; "

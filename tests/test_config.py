@@ -101,7 +101,7 @@ def test_bad_keys_and_values_are_named(tmp_path, extra, message):
 def test_unknown_case_parameter_gets_a_suggestion(tmp_path):
     text = BASE.replace("nx = 11", "nx = 11\nnyy = 3")
     with pytest.raises(sl.ConfigurationError, match=r"no parameter\(s\) nyy \(did you mean "
-                                                    r"'nyy' -> 'ny'\?\)"):
+                                                    r"'ny' for 'nyy'\?\)"):
         config.load(write(tmp_path, text)).build()
 
 
