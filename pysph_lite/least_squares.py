@@ -65,8 +65,10 @@ def fit_source(dim: int) -> str:
         "",
         "",
         "def fit_pair(i, j, dx, r, W, F, P, prm, acc):",
-        "    # prm = (1/h, -2 h^4); w = -2 h^4 (dW/dr)/r^3 = -2 h^4 F / r^2",
-        "    w = prm[1] * F / (r * r)",
+        "    # prm = (1/h, -2 h^4); w = -2 h^4 (dW/dr)/r^3 = -2 h^4 F / r^2. r^2 summed as the",
+        "    # loop sums it, so that the compiler shares the sum and needs no square root.",
+        "    r2 = " + " + ".join(f"dx[{k}] * dx[{k}]" for k in range(dim)),
+        "    w = prm[1] * F / r2",
         "    wi = w * P.V[j]",
         "    wj = w * P.V[i]",
     ]
@@ -89,11 +91,11 @@ def fit_source(dim: int) -> str:
     for n, a in enumerate(basis):
         # f_j - f_i is odd under i <-> j, s^α has the parity of |α|
         sign = "+" if sum(a) % 2 else "-"
-        lines.append(f"    t = {made[a]}")
         for c in range(dim):
             col = nm + n * dim + c
-            lines += [f"    acc[i, {col}] += wi * t * df{c}",
-                      f"    acc[j, {col}] {sign}= wj * t * df{c}"]
+            lines += [f"    u = {made[a]} * df{c}",
+                      f"    acc[i, {col}] += wi * u",
+                      f"    acc[j, {col}] {sign}= wj * u"]
     lines += [
         "",
         "",

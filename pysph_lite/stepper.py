@@ -74,7 +74,7 @@ class Stepper:
         if sim.viscosity is not None:
             limits["viscous"] = self.viscous_factor * h * h / nu
         assert sim.body_force is not None
-        fmag = float(np.linalg.norm(sim.body_force))
+        fmag = math.sqrt(float(np.dot(sim.body_force, sim.body_force)))
         if fmag > 0:
             limits["force"] = self.force_factor * math.sqrt(h / fmag)
         limits["dt"] = min(limits.values())

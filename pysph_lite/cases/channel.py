@@ -384,7 +384,8 @@ class ChannelCase(Case):
             ax.plot(prof["y"] * 1e3, prof["vx"] * 1e5, "o", ms=2.5, color=col, alpha=0.7,
                     label=f"{label}  (L2 {100 * rec['errors']['l2']:.3g} %)")
         ax.set_xlabel("y (mm)")
-        ax.set_ylabel(r"$v_x$ ($10^{-5}$ m/s)")
+        # Plain Unicode, not mathtext: its parser costs a tenth of a second per process.
+        ax.set_ylabel("vₓ (10⁻⁵ m/s)")
         ax.set_title(f"{self.title}, preset '{self.preset}': SPH (dots), exact (lines)")
         ax.title.set_fontsize(9)
         ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2,

@@ -39,6 +39,8 @@ kernel has order 1 (M1 = 0 by symmetry, M2 > 0).
 
 from __future__ import annotations
 
+import functools
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from typing import Any, ClassVar
@@ -201,6 +203,7 @@ _SCALAR = ("scalar", "scalar_function")
 _NUMPY = ("shape", "dshape", "shape_and_derivative")
 
 
+@functools.lru_cache(maxsize=256)
 def _numpy_shape_wins(cls: type) -> bool:
     """True if the most derived definition of the shape in ``cls``'s hierarchy is a numpy
     one (``shape``/``dshape``), e.g. a subclass of the cubic spline that changes its shape."""
@@ -224,5 +227,5 @@ def radial_to_vector(dWdr: np.ndarray, r: np.ndarray) -> np.ndarray:
 
 
 def _check_h(h: float) -> None:
-    if not (isinstance(h, (int, float, np.floating)) and np.isfinite(h) and h > 0):
+    if not (isinstance(h, (int, float, np.floating)) and math.isfinite(h) and h > 0):
         raise ConfigurationError(f"smoothing length h must be a finite number > 0 (m), got {h!r}")

@@ -18,7 +18,10 @@ for one dimension:
   ``X[i] -= e`` (``X`` a field ``P.name`` or the term's ``acc``), becomes a
   sum into a local variable, added to ``X[i, c]`` once after the particle's
   pairs -- provided no pair function of the loop reads ``X`` (which would
-  then see a partial sum in another order).
+  then see a partial sum in another order);
+* a sum into row ``j`` of such an ``X`` keeps its place in the order of the
+  sums but is stored after the body's other statements, so that the stores
+  do not stand between the pair's loads and arithmetic.
 
 Anything the rewrite does not understand (a ``return``, a nested function,
 a global that is not a compiled function, a number or the ``math`` or
@@ -234,9 +237,9 @@ def _assigns(body: list[ast.stmt], name: str) -> bool:
     return False
 
 
-def _register_target(node: ast.AugAssign, p_name: str, acc_name: str
+def _register_target(node: ast.AugAssign, p_name: str, acc_name: str, row: str = "i"
                      ) -> tuple[str, str] | None:
-    """``(label, target source)`` if ``node`` is ``X[i, <int>...] (+|-)= e`` or ``X[i] ...``."""
+    """``(label, columns)`` if ``node`` is ``X[row, <int>...] (+|-)= e`` or ``X[row] ...``."""
     if not isinstance(node.op, (ast.Add, ast.Sub)) or not isinstance(node.target, ast.Subscript):
         return None
     tgt = node.target
@@ -248,7 +251,7 @@ def _register_target(node: ast.AugAssign, p_name: str, acc_name: str
     else:
         return None
     idx = tgt.slice.elts if isinstance(tgt.slice, ast.Tuple) else [tgt.slice]
-    if not (isinstance(idx[0], ast.Name) and idx[0].id == "i"):
+    if not (isinstance(idx[0], ast.Name) and idx[0].id == row):
         return None
     rest = []
     for e in idx[1:]:
@@ -335,9 +338,25 @@ def specialise(fn: Callable[..., Any], k: int, dim: int, registers: set[str]) ->
             return ast.copy_location(
                 ast.AugAssign(ast.Name(name, ast.Store()), node.op, node.value), node)
 
-    new_body = [_Registers().visit(stmt) for stmt in new_body]
-    lines: list[str] = []
+    # j-side sums of the body's top level: the value is computed in place, the store is made
+    # after the body's last statement. The pair's stores into row j then no longer sit
+    # between its loads and i-side sums, and the compiler can schedule them freely (no pair
+    # function reads X, so no statement in between sees the difference).
+    deferred: list[ast.stmt] = []
+    kept_body: list[ast.stmt] = []
     for stmt in new_body:
+        found = (_register_target(stmt, p_name, acc_name, row="j")
+                 if isinstance(stmt, ast.AugAssign) else None)
+        if found is None or found[0] not in registers:
+            kept_body.append(_Registers().visit(stmt))
+            continue
+        assert isinstance(stmt, ast.AugAssign)
+        name = f"_j{k}_{len(deferred)}"
+        kept_body.append(ast.copy_location(
+            ast.Assign([ast.Name(name, ast.Store())], stmt.value), stmt))
+        deferred.append(ast.AugAssign(stmt.target, stmt.op, ast.Name(name, ast.Load())))
+    lines: list[str] = []
+    for stmt in kept_body + deferred:
         lines.extend(ast.unparse(ast.fix_missing_locations(stmt)).split("\n"))
     return Inlined(lines=tuple(lines), registers=tuple(regs.items()), globals=tuple(extra))
 

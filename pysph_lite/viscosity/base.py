@@ -54,7 +54,7 @@ class ViscosityModel(ABC):
 
     def max_kinematic(self, rho: np.ndarray) -> float:
         """Largest μ/ρ over the given densities, m²/s."""
-        return float(self.mu / np.min(rho))
+        return float(self.mu / rho.min())
 
     def acceleration(self, ctx: Evaluation) -> np.ndarray:
         """The viscous acceleration of every particle of ``ctx``, shape (N, d), m/s².
