@@ -255,6 +255,10 @@ def test_a_pair_body_is_unrolled_with_its_row_sums_in_registers():
     assert "for " not in text and "dx[" not in text and "d1" in text
     assert dict(body.registers) == {"_r3_a_0": "P.a[i, 0]", "_r3_a_1": "P.a[i, 1]"}
     assert "P.a[j, 1] +=" in text  # the other particle's sum stays in memory
+    # ... and is stored after the body's other statements, from a local computed in place
+    stores = [k for k, line in enumerate(body.lines) if line.startswith("P.a[j, ")]
+    assert stores == list(range(len(body.lines) - 2, len(body.lines)))
+    assert all(body.lines[k].endswith(f"_j3_{n}") for n, k in enumerate(stores))
     # a field read by a pair function keeps its sums in memory
     kept = specialise(pressure_pair, 3, 2, set())
     assert kept is not None and kept.registers == () and "P.a[i, 0] -=" in "\n".join(kept.lines)

@@ -895,7 +895,7 @@ class ExtrapolatedWall(WallBoundary):
         # A wall at rest (no displacement, or none to make): its surface, velocity and
         # evaluation points stay as they were while h and its velocity do.
         at_rest = not self.rotating and (not self.moves or self.velocity is None
-                                         or not self.velocity.any())
+                                         or np.count_nonzero(self.velocity) == 0)
         key = (h, np.asarray(self.velocity).tobytes())
         if at_rest and self._static is not None and self._static[0] == key:
             _, feet, qw = self._static
@@ -926,7 +926,7 @@ class ExtrapolatedWall(WallBoundary):
             kernel.support, fitting.fit_weights(kernel, k, f, p.x, feet, L, h_fit),
             self._feet.size, qw, self._foot_of)
         nb_ = wphi.shape[1]
-        if counts.size and counts.min() < nb_:
+        if np.count_nonzero(counts < nb_):
             too_few = np.flatnonzero(counts < nb_)
             bad = self.indices[np.isin(self._foot_of, too_few)]
             raise ConfigurationError(

@@ -662,7 +662,7 @@ class Model:
         self._run("drift", ctx, self._pack(state))  # ends with virtual rows zero
         for bc in self.boundaries:
             moving = bc.drift_velocity(state)
-            if moving is not None and moving[1].any():
+            if moving is not None and np.count_nonzero(moving[1]):
                 u[moving[0]] = moving[1]
         if ex is not None:
             ex.sync("drift", state)
