@@ -610,18 +610,20 @@ def dumps(data: Mapping[str, Any]) -> str:
 
 
 def versions() -> dict[str, Any]:
-    """Versions of pysph_lite and of every distribution that registers components."""
+    """Versions of pysph_lite and of every distribution that offers components."""
     def version(dist: str) -> str:
         try:
             return md.version(dist)
         except md.PackageNotFoundError:
             return "unknown"
 
-    dists = sorted({e.distribution for g in registry.GROUPS for e in registry.entries(g)}
-                   - {registry.OWN_DISTRIBUTION})
+    # From the metadata alone: resolving a run's configuration must not import every
+    # registered component.
+    plugins = {d: v for d, v in registry.distributions().items()
+               if d != registry.OWN_DISTRIBUTION}
     return {"pysph-lite": version(registry.OWN_DISTRIBUTION),
             "python": ".".join(map(str, sys.version_info[:3])),
-            "plugins": {d: version(d) for d in dists}}
+            "plugins": plugins}
 
 
 def resolve(cfg: RunConfig, case: Any, sim: Any, *, t_end: float,

@@ -136,7 +136,10 @@ def _distribution_name(ep: md.EntryPoint) -> str:
 
 
 def _default_entry_points(group: str) -> Iterable[md.EntryPoint]:
-    return md.entry_points(group=group)
+    # One scan of the installed metadata serves every group (until refresh()).
+    if not _installed:
+        _installed.append(md.entry_points())
+    return _installed[0].select(group=group)
 
 
 # The hook tests use to feed fake entry points; production code never sets it.
@@ -144,6 +147,8 @@ _entry_point_source: Callable[[str], Iterable[Any]] = _default_entry_points
 _cache: dict[str, dict[str, Entry]] = {}
 _shadowed: dict[str, dict[str, Entry]] = {}
 _problems: dict[str, list[Problem]] = {}
+_distributions: dict[str, str] = {}
+_installed: list[md.EntryPoints] = []
 
 
 def refresh() -> None:
@@ -151,6 +156,8 @@ def refresh() -> None:
     _cache.clear()
     _shadowed.clear()
     _problems.clear()
+    _distributions.clear()
+    _installed.clear()
 
 
 def set_entry_point_source(source: Callable[[str], Iterable[Any]] | None) -> None:
@@ -273,6 +280,21 @@ def problems(group: str) -> list[Problem]:
     """Entry points of ``group`` that failed to load, load the wrong thing, or are shadowed."""
     _load(group)
     return list(_problems.get(group, []))
+
+
+def distributions() -> dict[str, str]:
+    """``{distribution: version}`` of those that offer entry points in any group, sorted by
+    name: read from their metadata, without importing a component."""
+    if not _distributions:
+        found: dict[str, str] = {}
+        for group in GROUPS:
+            for ep in _entry_point_source(PREFIX + group):
+                name = _distribution_name(ep)
+                if name not in found:  # reading the version opens the metadata file
+                    dist = getattr(ep, "dist", None)
+                    found[name] = str(getattr(dist, "version", None) or "unknown")
+        _distributions.update(sorted(found.items()))
+    return dict(_distributions)
 
 
 def entries(group: str) -> list[Entry]:

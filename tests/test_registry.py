@@ -202,3 +202,24 @@ def test_warnings_as_errors_do_not_let_a_broken_plugin_break_the_rest(fake_regis
         assert "failing" not in registry.names("kernels")
     assert any("failing_plugin_mod:K" in r.getMessage() and r.levelname == "ERROR"
                for r in caplog.records)
+
+
+def test_distributions_come_from_metadata_without_importing_a_component(fake_registry):
+    # A run records the versions of every distribution offering components; reading them
+    # must not import the components (nor fail on one that cannot be imported).
+    loaded = []
+
+    @attrs.define
+    class Watched(FakeEntryPoint):
+        def load(self):
+            loaded.append(self.name)
+            return super().load()
+
+    broken = Watched("broken", "nowhere:K", FakeDist("pysph-lite-broken"),
+                     error=ImportError("no module named nowhere"))
+    fake_registry([broken])
+    found = registry.distributions()
+    assert loaded == []
+    assert found["pysph-lite-broken"] == "unknown"  # the fake distribution has no version
+    assert found["pysph-lite"] == md.version("pysph-lite")
+    assert list(found) == sorted(found)
