@@ -301,19 +301,20 @@ class WallBoundary(BoundaryCondition):
         w = self.angular_velocity
         return _cross(w, _cross(w, x - self._axis))
 
-    def _gravity(self, ctx: Evaluation, x: np.ndarray) -> np.ndarray:
-        """Body force less the wall's acceleration at ``x`` (M, d), m/s²: the ``g`` of the
-        hydrostatic term in the wall's frame."""
+    def _gravity(self, ctx: Evaluation) -> np.ndarray:
+        """Body force less the wall's acceleration at its virtual particles (M, d), m/s²:
+        the ``g`` of the hydrostatic term in the wall's frame."""
+        shape = (self.indices.size, ctx.particles.dim)
         if not self.rotating:  # one value for all, kept while the body force stays
             key = ctx.body_force.tobytes()
-            if self._g is None or self._g[0] != key or self._g[1].shape != x.shape:
-                g = np.empty(x.shape)
+            if self._g is None or self._g[0] != key or self._g[1].shape != shape:
+                g = np.empty(shape)
                 g[:] = ctx.body_force
                 self._g = (key, g)
             return self._g[1]
-        g = np.empty((x.shape[0], ctx.particles.dim))
+        g = np.empty(shape)
         g[:] = ctx.body_force
-        g -= self.acceleration_at(x)
+        g -= self.acceleration_at(ctx.particles.x[self.indices])
         return g
 
     def update(self, ctx: Evaluation) -> None:
@@ -605,7 +606,7 @@ class AdamiWall(WallBoundary):
         k, f, W, dx = self._pairs
         p = ctx.particles
         num, den = _hydrostatic_sums(k, f, W, dx, np.zeros((self.indices.size, p.dim)), p.rho,
-                                     p.p, self._gravity(ctx, p.x[self.indices]),
+                                     p.p, self._gravity(ctx),
                                      self.indices.size)
         _set_pressure_and_density(ctx, self.indices, num, den)
 
@@ -685,6 +686,13 @@ def _wall_pressure(den, sp, sr, srv, foot_of, to_foot, normal, g):
             num[w_] = s
         out_den[w_] = den[a]
     return num, out_den
+
+
+@_jit
+def _fitted_wall_pressure(k, f, weight, q, h, rho, p, nfeet, foot_of, to_foot, normal, g):
+    """:func:`_wall_pressure` from the sums of :func:`_foot_pressure`, in one call."""
+    den, sp, sr, srv = _foot_pressure(k, f, weight, q, h, rho, p, nfeet)
+    return _wall_pressure(den, sp, sr, srv, foot_of, to_foot, normal, g)
 
 
 @_jit
@@ -967,15 +975,15 @@ class ExtrapolatedWall(WallBoundary):
         k, f, weight, q = self._fit[:4]
         p = ctx.particles
         normal = self._surface[1]
-        den, sp, sr, srv = _foot_pressure(k, f, weight, q, ctx.h, p.rho, p.p, self._feet.size)
-        g = self._gravity(ctx, p.x[self.indices])
+        g = self._gravity(ctx)
         if self.pressure == "momentum":
             # ∂p/∂n = ρ (g - a_w)·n + μ n·∇²v: the viscous term as an acceleration ν ∇²v
             # at each particle's surface point (ρ_f ≈ ρ0 to O(Ma²)).
             assert self._laplacian is not None
             lap = np.einsum("ar,arc->ac", self._laplacian, self._moments(ctx))
             g = g + (ctx.mu / ctx.eos.rho0) * lap[self._foot_of]  # g may be cached
-        num, den_w = _wall_pressure(den, sp, sr, srv, self._foot_of, self._to_foot, normal, g)
+        num, den_w = _fitted_wall_pressure(k, f, weight, q, ctx.h, p.rho, p.p, self._feet.size,
+                                           self._foot_of, self._to_foot, normal, g)
         _set_pressure_and_density(ctx, self.indices, num, den_w)
 
     def set_velocity_gradient(self, ctx: Evaluation, G: np.ndarray) -> None:
