@@ -187,6 +187,10 @@ class OpenBoundary(BoundaryCondition):
     _h: float = attrs.field(default=0.0, init=False, repr=False)
     #: The buffer's velocities from the latest :meth:`set_velocity`.
     _velocity: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
+    #: The buffer's pressures and densities from the latest :meth:`set_pressure` (the
+    #: density None where the equation of state has no inverse).
+    _pressure: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
+    _density: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
 
     def __attrs_post_init__(self) -> None:
         norm = float(np.linalg.norm(self.normal))
@@ -363,9 +367,16 @@ class OpenBoundary(BoundaryCondition):
         p = ctx.particles
         pb = self.buffer_pressure(ctx)
         p.p[self.indices] = pb
+        self._pressure = np.array(pb, dtype=float, copy=True)
+        self._density = None
         if ctx.eos.has_inverse:
             rho = ctx.eos.density(pb)
             p.rho[self.indices] = np.where(rho > 0, rho, ctx.eos.rho0)
+            # Kept for the exchange, like the velocity: the integrators advance every
+            # particle's density from its value at the start of the step (a virtual one
+            # gets no rate), so between steps the particle set holds the buffer's density
+            # of its creation, not the latest one.
+            self._density = p.rho[self.indices].copy()
 
     def drift_velocity(self, particles: Particles) -> tuple[np.ndarray, np.ndarray] | None:
         # The buffer's particles move with the velocity of the latest evaluation.
@@ -387,9 +398,15 @@ class OpenBoundary(BoundaryCondition):
         self._pending = None
         own = self.indices
         if own.size:
-            # the buffer's particles carry their latest velocity into the state (and into
-            # the fluid, for those that cross)
+            # the buffer's particles carry their latest velocity, pressure and density into
+            # the state (and into the fluid, for those that cross: a particle released with
+            # the density it was created with, not the flow's, enters as a column of wrong
+            # pressure, a sound pulse at every release)
             particles.v[own] = self._latest_velocity(particles)
+            if self._pressure is not None and self._pressure.shape == own.shape:
+                particles.p[own] = self._pressure
+            if self._density is not None and self._density.shape == own.shape:
+                particles.rho[own] = self._density
         self.between_steps(particles, t, dt)
         x = particles.x
         s_own = self.signed_distance(x[own])
@@ -432,13 +449,15 @@ class OpenBoundary(BoundaryCondition):
             self.indices = np.sort(np.concatenate(
                 [r.indices(stay), r.indices(joined), np.asarray(added, dtype=np.intp)]))
         self._fit = self._mirror = None
-        self._velocity = None
+        self._velocity = self._pressure = self._density = None
 
     # ---- restart ------------------------------------------------------------------------
     def state_dict(self) -> dict[str, np.ndarray]:
         out = {"indices": self.indices.copy()}
-        if self._velocity is not None:
-            out["velocity"] = self._velocity.copy()
+        for key in ("velocity", "pressure", "density"):
+            val = getattr(self, "_" + key)
+            if val is not None:
+                out[key] = val.copy()
         return out
 
     def load_state_dict(self, data: dict[str, np.ndarray]) -> None:
@@ -446,7 +465,9 @@ class OpenBoundary(BoundaryCondition):
             self.indices = np.asarray(data["indices"], dtype=np.intp).reshape(-1)
         self._fit = self._mirror = None
         self._pending = None
-        self._velocity = np.array(data["velocity"], dtype=float) if "velocity" in data else None
+        for key in ("velocity", "pressure", "density"):
+            setattr(self, "_" + key,
+                    np.array(data[key], dtype=float) if key in data else None)
 
 
 @attrs.define(eq=False)
