@@ -249,3 +249,61 @@ def test_an_inlet_deletes_fluid_pushed_back_into_its_lattice():
     q.x[0, 0] = 0.1
     ch = outlet.exchange(q, 0.0, 0.1)
     assert ch.claim.tolist() == [4] and ch.remove.size == 0 and ch.add is None
+
+
+
+def _uniform_stream(n: int = 40, ny: int = 8) -> sl.Simulation:
+    """A uniform stream ``U = 0.1`` m/s along the strip [0, 1] m (periodic across), from a
+    velocity inlet to an outlet held at ``p = 0``; c = 1 m/s, ρ0 = 1 kg/m³, no force."""
+    from pysph_lite.boundaries.periodic import PeriodicBoundary
+    from pysph_lite.registry import create
+
+    L, c, rho0, U = 1.0, 1.0, 1.0, 0.1
+    d = L / n
+    k = create("kernels", "quintic_spline", dim=2)
+    nb = math.ceil((k.radius(d) + 0.25 * d) / d)
+    X, Y = np.meshgrid((np.arange(-nb, n + nb) + 0.5) * d, (np.arange(ny) + 0.5) * d,
+                       indexing="xy")
+    x = np.column_stack([X.ravel(), Y.ravel()])
+    v = np.zeros_like(x)
+    v[:, 0] = U
+    parts = sl.Particles(x=x, v=v, m=np.full(len(x), rho0 * d * d), rho=np.full(len(x), rho0),
+                         fluid=(x[:, 0] > 0) & (x[:, 0] < L))
+    left, right = np.flatnonzero(x[:, 0] < 0), np.flatnonzero(x[:, 0] > L)
+    bcs = [VelocityInlet(left, (0.0, 0.0), (1.0, 0.0), nb * d, lag=0.25 * d,
+                         profile=(U, 0.0)),
+           PressureBoundary(right, (L, 0.0), (-1.0, 0.0), nb * d, lag=0.25 * d,
+                            pressure=0.0, feeds=False),
+           PeriodicBoundary(1, 0.0, ny * d)]
+    return sl.Simulation(
+        particles=parts, kernel=k, h=d, eos=create("eos", "linear", c=c, rho0=rho0),
+        density=create("density", "consistent_continuity"),
+        viscosity=create("viscosity", "morris", mu=1e-4), boundaries=bcs,
+        integrator=create("integrators", "leapfrog"),
+        bounds=(np.array([-nb * d, -np.inf]), np.array([L + nb * d, np.inf])))
+
+
+def test_released_inlet_particles_enter_with_the_flows_density():
+    # A uniform stream is an exact steady state at any uniform pressure: no force, no
+    # change of density. Run it at p = 0, then raise the pressure of the fluid and of the
+    # outlet to P1 (the state stays exact) and run on while columns of particles enter.
+    # The inlet's buffer takes the fluid's pressure, and so density, at every evaluation;
+    # a particle it releases must carry that density into the fluid. One that enters with
+    # the density the integrator kept for it (the buffer particle has no density rate, so
+    # that is the value of its first evaluation, ρ0 here) is a column P1/c² too light: a
+    # pressure deficit of P1 at every release.
+    sim = _uniform_stream()
+    sim.run(0.1)
+    P1 = 0.01
+    p = sim.particles
+    p.rho[p.fluid] += P1                              # c = 1: ρ - ρ0 = p/c²
+    p.p[p.fluid] = P1
+    sim.boundaries[1].pressure = P1
+    sim.run(0.85)                                     # three columns released and replaced
+    p = sim.particles
+    assert sim.ledger.report(p)["particles_in"] >= 3 * 8
+    f = p.fluid
+    # 1 % of the deficit: the buffer's fitted pressure is exact for a uniform field and the
+    # lattice moves rigidly, so what is left is round-off.
+    assert np.max(np.abs(p.rho[f] - (1.0 + P1))) < 0.01 * P1
+    assert np.max(np.abs(p.p[f] - P1)) < 0.01 * P1
