@@ -94,13 +94,11 @@ class CaseRecorder:
     def __call__(self, sim: Simulation) -> None:
         if sim.t not in self.times:
             return
-        from .forces import body_forces
-
         err = self.case.errors(sim)
         self.records.append({"t": sim.t, "errors": err, "profile": self.case.profile(sim)})
         self.tables = {name: table.columns for name, table in self.case.tables(sim).items()}
         self.forces.extend((sim.t, body, *(float(c) for c in f))
-                           for body, f in body_forces(sim).items())
+                           for body, f in self.case.forces(sim).items())
         self.summary["errors"].append({"t": sim.t, **err})
         self.summary.update(self.case.results(self.records, self.forces))
         self.summary.update(self.case.summary_entries(sim))

@@ -204,7 +204,8 @@ def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, t_e
     header, rows = rows[0], rows[1:]
     assert header[:4] == ["t", "body", "fx", "fy"]
     cyl = [r for r in rows if r[1] == "cylinder"]
-    assert len(cyl) == round(t_end / 0.01) and {r[1] for r in rows} == {"cylinder"}
+    assert len(cyl) == round(t_end / 0.01)
+    assert {r[1] for r in rows} == {"cylinder", "cylinder_balance"}
     case = DFGCylinderCase(benchmark=benchmark, n=10)
     cd, cl = case.coefficients(np.array([float(cyl[-1][2]), float(cyl[-1][3])]))
     assert s["benchmark"] == benchmark and s["resolution"] == 10
@@ -213,9 +214,12 @@ def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, t_e
         assert s["st"] is None and s["dp"] is None
         assert s["cd"] == pytest.approx(max(case.coefficients(np.array(
             [float(r[2]), float(r[3])]))[0] for r in cyl), rel=1e-12)
-    if benchmark == "2D-1":  # the mean over the window
-        assert math.isfinite(s["dp"])
+    if benchmark == "2D-1":  # the means over the window: of the momentum balance's force
+        bal = [r for r in rows if r[1] == "cylinder_balance"]
+        assert math.isfinite(s["dp"]) and len(bal) == len(cyl)
         assert s["cd"] == pytest.approx(np.mean([case.coefficients(np.array(
+            [float(r[2]), float(r[3])]))[0] for r in bal]), rel=1e-12)
+        assert s["cd_surface"] == pytest.approx(np.mean([case.coefficients(np.array(
             [float(r[2]), float(r[3])]))[0] for r in cyl]), rel=1e-12)
         assert cd != 0.0 and cl != 0.0
     assert abs(s["mass"]["relative_imbalance"]) <= 4 * np.finfo(float).eps

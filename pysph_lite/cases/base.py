@@ -180,6 +180,14 @@ class Case(ABC):
         """
         return {}
 
+    def forces(self, sim: Simulation) -> dict[str, np.ndarray]:
+        """Forces (N, or N/m in 2-D) written to ``forces.csv`` at every report time, by name
+        (default: the traction on each body, :func:`~pysph_lite.forces.body_forces`; a case
+        may add other measures of them)."""
+        from ..forces import body_forces
+
+        return body_forces(sim)
+
     def results(self, records: list[dict[str, Any]], forces: list[tuple[Any, ...]]
                 ) -> dict[str, Any]:
         """Quantities of the run so far for ``summary.json`` (default: none).

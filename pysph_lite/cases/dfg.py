@@ -89,6 +89,9 @@ RHO, NU = 1.0, 1e-3
 U_MAX = {"2D-1": 0.3, "2D-2": 1.5}
 #: Front and back points of the cylinder (Δp = p(front) - p(back)).
 FRONT, BACK = (0.15, 0.2), (0.25, 0.2)
+#: The rectangle around the cylinder over which the momentum balance gives its force:
+#: x0, x1, y0, y1 (m), 0.5 D and more from the cylinder and 0.05 m from the plates.
+BALANCE_BOX = (0.08, 0.40, 0.05, 0.36)
 
 #: The Wendland C2 kernel: it has no pairing instability (Dehnen & Aly 2012), and the fluid
 #: next to the inlet and the plates, compressed by the start-up, clumped with the cubic and
@@ -98,7 +101,7 @@ PRESET_CHOICES: dict[str, dict[str, Any]] = {
     "default": {
         "kernel": "wendland_c2", "h_factor": 1.5, "density": "consistent_continuity",
         "eos": "linear", "viscosity": "consistent_laplacian", "wall": "mls_wall",
-        "integrator": "leapfrog", "shifting": "fickian", "xsph": 0.0,
+        "integrator": "leapfrog", "shifting": "fickian", "xsph": 0.0, "diffusion": 0.0,
     },
 }
 
@@ -162,13 +165,22 @@ class DFGCylinderCase(LatticeCase):
     c:
         Sound speed (None: 15 U_m).
     ramp:
-        Time over which the inflow rises from rest to the benchmark's, s (None: 1 s).
+        Time over which the inflow rises from rest to the benchmark's, s (None: 3 s for
+        2D-1, longer than the channel's quarter-wave acoustic period 4 L/c ≈ 2 s, so that
+        the start-up hardly rings it; 1 s for 2D-2, where c is five times higher).
     window:
         Length of the end of the run over which the benchmark quantities are taken, s
         (None: 1 s for 2D-1, 1.5 s for 2D-2).
     relaxation:
         Time constant of the outlet's running mean of the outflow velocity, s (None:
-        0.5 s for 2D-1, 0.05 s for 2D-2, below the shedding period).
+        0.2 s for 2D-1, 0.05 s for 2D-2, below the shedding period). While the inflow
+        rises the mean lags the outflow by about ``relaxation × dU/dt``, and the outlet
+        holds the pressure ``ρ c`` times half that above ``p_ref``: the channel fills with
+        the difference (0.5 s with a 1 s ramp held 0.4 Pa, more than three times the
+        benchmark's Δp).
+    diffusion:
+        ``δ`` of the density diffusion added to the density scheme (None: the preset's;
+        0 for none; see :func:`~pysph_lite.density.builtin.diffusion_term`).
     kernel, h_factor, density, eos, viscosity, wall, integrator, shifting, xsph, cfl, dt:
         Override the preset's choice (registry names; ``shifting = "none"`` for none).
     """
@@ -192,6 +204,8 @@ class DFGCylinderCase(LatticeCase):
         attrs.validators.and_(attrs.validators.instance_of((int, float)), _non_negative)))
     window: float | None = attrs.field(default=None, validator=optional_positive)
     relaxation: float | None = attrs.field(default=None, validator=optional_positive)
+    diffusion: float | None = attrs.field(default=None, validator=attrs.validators.optional(
+        attrs.validators.and_(attrs.validators.instance_of((int, float)), _non_negative)))
     kernel: str | None = None
     h_factor: float | None = attrs.field(default=None, validator=optional_positive)
     density: str | None = None
@@ -240,7 +254,9 @@ class DFGCylinderCase(LatticeCase):
     @property
     def ramp_time(self) -> float:
         """Time of the inflow's rise from rest, s."""
-        return 1.0 if self.ramp is None else float(self.ramp)
+        if self.ramp is not None:
+            return float(self.ramp)
+        return 3.0 if self.benchmark == "2D-1" else 1.0
 
     @property
     def averaging_window(self) -> float:
@@ -317,7 +333,7 @@ class DFGCylinderCase(LatticeCase):
                  make_wall(cls, cyl, zero, surface_points=disc.surface[cyl],
                            quadrature=self.quadrature(), body="cylinder")]
         tau = self.relaxation if self.relaxation is not None else (
-            0.5 if self.benchmark == "2D-1" else 0.05)
+            0.2 if self.benchmark == "2D-1" else 0.05)
         ends = [VelocityInlet(inlet, (0.0, 0.0), (1.0, 0.0), lb, lag=self.lag,
                               profile=self.profile_function()),
                 NonReflectingOutlet(outlet, (LENGTH, 0.0), (-1.0, 0.0), lb, lag=self.lag,
@@ -329,7 +345,7 @@ class DFGCylinderCase(LatticeCase):
             "kernel": self.kernel_of_run(),
             "h": self.smoothing_length(),
             "eos": registry.create("eos", self.choice("eos"), c=c, rho0=RHO),
-            "density": registry.create("density", self.choice("density")),
+            "density": self._density(),
             "viscosity": registry.create("viscosity", self.choice("viscosity"), mu=NU * RHO),
             "boundaries": [*ends, *walls],
             "integrator": registry.create("integrators", self.choice("integrator")),
@@ -342,6 +358,13 @@ class DFGCylinderCase(LatticeCase):
         if self.cfl is not None:
             kwargs["cfl"] = self.cfl
         return kwargs
+
+    def _density(self) -> Any:
+        delta = self.choice("diffusion")
+        name = self.choice("density")
+        if delta:
+            return registry.create("density", name, diffusion=float(delta))
+        return registry.create("density", name)
 
     # ---- measuring --------------------------------------------------------------------
     def coefficients(self, force: np.ndarray) -> tuple[float, float]:
@@ -363,17 +386,62 @@ class DFGCylinderCase(LatticeCase):
                 "particles in reach)")
         return fit.value
 
+    def momentum_balance(self, sim: Simulation, points_per_metre: int = 600) -> np.ndarray:
+        """The force on the cylinder (N/m) from the momentum balance of the fluid in
+        :data:`BALANCE_BOX`: ``F = ∮ (σ·n - ρ u (u·n)) dS`` over the rectangle (``n`` out of
+        it, ``σ = -p I + μ (∇u + ∇uᵀ)``), with ``p``, ``u`` and ``∇u`` fitted at midpoint
+        quadrature points of its sides. The rate of change of the momentum inside is left
+        out: exact for a steady flow, and for 2D-1 its mean over the averaging window is
+        the change of that momentum over the window divided by its length."""
+        x0, x1, y0, y1 = BALANCE_BOX
+        corners = np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+        outward = np.array([(0.0, -1.0), (1.0, 0.0), (0.0, 1.0), (-1.0, 0.0)])
+        pts, nrm, w = [], [], []
+        for k in range(4):
+            a, b = corners[k], corners[(k + 1) % 4]
+            length = float(np.linalg.norm(b - a))
+            m = max(8, math.ceil(points_per_metre * length))
+            s_ = (np.arange(m) + 0.5) / m
+            pts.append(a + s_[:, None] * (b - a))
+            nrm.append(np.tile(outward[k], (m, 1)))
+            w.append(np.full(m, length / m))
+        P, N, Wq = np.concatenate(pts), np.concatenate(nrm), np.concatenate(w)
+        from ..sampling import fit_at
+
+        p = sim.particles
+        fl = np.flatnonzero(p.fluid)
+        fv = fit_at(P, p.x[fl], p.v[fl], kernel=sim.kernel, h=sim.h,
+                    radius=sim.kernel.radius(sim.h))
+        fp = fit_at(P, p.x[fl], p.p[fl], kernel=sim.kernel, h=sim.h,
+                    radius=sim.kernel.radius(sim.h))
+        if not (fv.ok.all() and fp.ok.all()):
+            raise ConfigurationError("dfg: the momentum balance's fit failed on its box")
+        u, G = fv.value, fv.gradient                  # G[m, a, c] = ∂u_c/∂x_a
+        mu = NU * RHO
+        strain = G + np.transpose(G, (0, 2, 1))      # symmetric: ∂u_c/∂x_a + ∂u_a/∂x_c
+        traction = -fp.value[:, 0][:, None] * N + mu * np.einsum("mac,ma->mc", strain, N)
+        flux = RHO * u * np.einsum("ma,ma->m", u, N)[:, None]
+        return ((traction - flux) * Wq[:, None]).sum(axis=0)
+
+    def forces(self, sim: Simulation) -> dict[str, np.ndarray]:
+        """The traction on the cylinder integrated over its surface (``cylinder``) and the
+        momentum balance around it (``cylinder_balance``, :meth:`momentum_balance`)."""
+        from ..forces import body_forces
+
+        out = dict(body_forces(sim))
+        out["cylinder_balance"] = self.momentum_balance(sim)
+        return out
+
     def pressure_difference(self, sim: Simulation) -> float:
         """``p(0.15, 0.2) - p(0.25, 0.2)``, Pa."""
         v = self._fit(sim, np.array([FRONT, BACK]), sim.particles.p)[:, 0]
         return float(v[0] - v[1])
 
     def errors(self, sim: Simulation) -> dict[str, float]:
-        """Instantaneous relative deviations of c_D, c_L and Δp from the benchmark's values
-        (module docstring; for 2D-2 from the maxima, so only indicative)."""
-        from ..forces import body_forces
-
-        cd, cl = self.coefficients(body_forces(sim)["cylinder"])
+        """Instantaneous relative deviations of c_D, c_L (from the momentum balance) and Δp
+        from the benchmark's values (module docstring; for 2D-2 from the maxima, so only
+        indicative)."""
+        cd, cl = self.coefficients(self.momentum_balance(sim))
         dp = self.pressure_difference(sim)
         b = self.benchmark
         out = {"cd": abs(cd / target(b, "cd") - 1.0), "cl": abs(cl / target(b, "cl") - 1.0),
@@ -393,11 +461,12 @@ class DFGCylinderCase(LatticeCase):
                         sim.particles.v)[:, 0]
         return {"theta": np.rad2deg(th), "p_surface": p_s, "x_wake": xw, "u_wake": u_w}
 
-    def series(self, records: list[dict[str, Any]], forces: list[tuple[Any, ...]]
-               ) -> dict[str, np.ndarray]:
-        """Time series from a run's records: ``t``, ``cd``, ``cl`` (forces rows of the
-        cylinder) and ``dp`` (from the surface pressure at 180° and 0°)."""
-        rows = [r for r in forces if r[1] == "cylinder"]
+    def series(self, records: list[dict[str, Any]], forces: list[tuple[Any, ...]],
+               body: str = "cylinder") -> dict[str, np.ndarray]:
+        """Time series from a run's records: ``t``, ``cd``, ``cl`` (the forces rows of
+        ``body``: ``"cylinder"`` the surface traction, ``"cylinder_balance"`` the momentum
+        balance) and ``dp`` (from the surface pressure at 180° and 0°)."""
+        rows = [r for r in forces if r[1] == body]
         t = np.array([float(r[0]) for r in rows])
         cd = np.array([self.coefficients(np.array(r[2:4], dtype=float))[0] for r in rows])
         cl = np.array([self.coefficients(np.array(r[2:4], dtype=float))[1] for r in rows])
@@ -417,6 +486,14 @@ class DFGCylinderCase(LatticeCase):
         out: dict[str, Any] = {"benchmark": b, "reynolds": self.reynolds, "resolution": self.n,
                                "window_s": [float(t[win][0]), float(t[-1])], "reference": ref}
         if b == "2D-1":
+            # c_D and c_L from the momentum balance (steady flow); the surface traction's
+            # means too, for comparison (the pressure next to the wall carries a particle-
+            # scale pattern that the traction fit picks up, docs/open_boundaries.md)
+            bal = self.series(records, forces, body="cylinder_balance")
+            if bal["t"].size == t.size:
+                s["cd"], s["cl"] = bal["cd"], bal["cl"]
+                out.update(cd_surface=float(np.mean(self.series(records, forces)["cd"][win])),
+                           cl_surface=float(np.mean(self.series(records, forces)["cl"][win])))
             cd, cl, dp = (float(np.mean(s[k][win])) for k in ("cd", "cl", "dp"))
             out.update(cd=cd, cl=cl, dp=dp,
                        cd_range=float(np.ptp(s["cd"][win])),

@@ -1,4 +1,4 @@
-"""Summation density (eq. 11) and continuity density."""
+"""Summation density (eq. 11), continuity density, and the density diffusion of δ-SPH."""
 
 from __future__ import annotations
 
@@ -6,7 +6,9 @@ from collections.abc import Sequence
 
 import attrs
 
+from ..errors import ConfigurationError
 from ..pipeline.terms import Setup, Term
+from ..validators import non_negative
 from .base import DensityScheme
 
 
@@ -29,6 +31,43 @@ def continuity_pair(i, j, dx, r, W, F, P, prm, acc):
     P.drho[j] += P.m[i] * s
 
 
+def diffusion_pair(i, j, dx, r, W, F, P, prm, acc):
+    # δ h c Σ_b ψ_ab·∇_a W_ab V_b with ψ_ab = 2 (ρ_b - ρ_a) (x_b - x_a)/r², and
+    # ∇_a W_ab = F (x_a - x_b): ψ_ab·∇_a W_ab = -2 (ρ_b - ρ_a) F (F < 0: down the gradient).
+    # Between fluid particles only: a flux of density to or from a virtual particle (a wall's
+    # or an open boundary's, whose density is set, not integrated) changes the fluid's
+    # density without moving mass, so the particles' volumes would stop adding up to the
+    # domain's (an inlet's buffer at a lower density drained the fluid next to it, which
+    # packed closer at the same pressure).
+    if not (P.fluid[i] and P.fluid[j]):
+        return
+    s = -2.0 * prm[0] * F * (P.rho[j] - P.rho[i])
+    P.drho[i] += s * P.V[j]
+    P.drho[j] -= s * P.V[i]
+
+
+def diffusion_term(setup: Setup, delta: float) -> Term:
+    """The density diffusion of δ-SPH (Molteni & Colagrossi 2009, Comput. Phys. Commun.
+    180:861) added to an integrated density rate:
+
+        dρ_a/dt += δ h c Σ_b 2 (ρ_b - ρ_a) (x_b - x_a)·∇_a W_ab / |x_ab|² V_b
+
+    (``c`` the equation of state's sound speed, ``V_b = m_b/ρ_b``). A Laplacian of the
+    density scaled to act on the particle scale: it damps the particle-to-particle
+    pressure noise of a weakly compressible fluid (which its acoustic waves carry
+    undamped) and vanishes for a uniform density. It does not keep a hydrostatic
+    density gradient: under gravity it drives a flux that Antuono et al.'s (2010)
+    correction would remove, so it is meant for flows without a body force of that size.
+    Only pairs of fluid particles diffuse, so that ``Σ V_a dρ_a/dt`` over the fluid is zero
+    (the fluid's volume is kept)."""
+    c = getattr(setup.eos, "c", None)
+    if c is None:
+        raise ConfigurationError(
+            "density diffusion needs an equation of state with a sound speed c (m/s)")
+    return Term("density diffusion", "density", pair=diffusion_pair,
+                params=(float(delta) * setup.h * float(c),))
+
+
 @attrs.frozen
 class SummationDensity(DensityScheme):
     """``ρ_a = Σ_b m_b W_ab``, the self term included (eq. 11)."""
@@ -42,12 +81,23 @@ class SummationDensity(DensityScheme):
 
 @attrs.frozen
 class ContinuityDensity(DensityScheme):
-    """``dρ_a/dt = Σ_b m_b (v_a - v_b) · ∇_a W_ab``."""
+    """``dρ_a/dt = Σ_b m_b (v_a - v_b) · ∇_a W_ab``.
+
+    Parameters
+    ----------
+    diffusion:
+        ``δ`` of the density diffusion of :func:`diffusion_term` (dimensionless; 0: none,
+        0.1 the usual value).
+    """
 
     integrated = True
+    diffusion: float = attrs.field(default=0.0, validator=non_negative)
 
     def terms(self, setup: Setup) -> Sequence[Term]:
-        return (Term("continuity density", "density", pair=continuity_pair),)
+        out = [Term("continuity density", "density", pair=continuity_pair)]
+        if self.diffusion > 0:
+            out.append(diffusion_term(setup, self.diffusion))
+        return tuple(out)
 
 
-__all__ = ["ContinuityDensity", "SummationDensity"]
+__all__ = ["ContinuityDensity", "SummationDensity", "diffusion_term"]

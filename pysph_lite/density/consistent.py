@@ -17,7 +17,9 @@ import attrs
 
 from ..least_squares import velocity_fit
 from ..pipeline.terms import Setup, Term
+from ..validators import non_negative
 from .base import DensityScheme
+from .builtin import diffusion_term
 
 
 def consistent_continuity_end(i, P, prm, acc):
@@ -34,13 +36,24 @@ class ConsistentContinuityDensity(DensityScheme):
     See the module docstring. Mass is not conserved to round-off as with
     summation density, but ρ stays at ρ0 in steady shear flows, so the
     viscous term's ``μ/ρ`` carries no lattice error.
+
+    Parameters
+    ----------
+    diffusion:
+        ``δ`` of the density diffusion of :func:`~pysph_lite.density.builtin.diffusion_term`
+        (dimensionless; 0: none). It is zero for a uniform density, so the steady shear
+        flows above keep ρ0.
     """
 
     integrated = True
+    diffusion: float = attrs.field(default=0.0, validator=non_negative)
 
     def terms(self, setup: Setup) -> Sequence[Term]:
-        return (Term("consistent continuity", "density", end=consistent_continuity_end,
-                     requires=(velocity_fit(setup),)),)
+        out = [Term("consistent continuity", "density", end=consistent_continuity_end,
+                    requires=(velocity_fit(setup),))]
+        if self.diffusion > 0:
+            out.append(diffusion_term(setup, self.diffusion))
+        return tuple(out)
 
 
 __all__ = ["ConsistentContinuityDensity"]
