@@ -141,3 +141,49 @@ def test_a_boundary_without_velocity_is_refused_with_the_contract(walls):
 def test_make_wall_refuses_unknown_arguments():
     with pytest.raises(TypeError, match="unknown wall argument"):
         make_wall(PlainWall, np.arange(3), np.zeros(2), colour="red")
+
+
+def _ghost_noise_gain(radius: float | None = None) -> dict[float, float]:
+    """rms of the ``mls_wall`` virtual particles' velocities over the rms ``ε`` of random
+    fluid velocities, per depth (in spacings) of their layer: fluid on a lattice between two
+    plates at rest (periodic along them), Wendland C2 at h = 1.5 Δ."""
+    import pysph_lite as sl
+    from pysph_lite.boundaries.periodic import PeriodicBoundary
+    from pysph_lite.geometry import Domain, Rectangle
+
+    d, L, H, eps = 0.01, 0.2, 0.12, 1e-3
+    kernel = registry.create("kernels", "wendland_c2", dim=2)
+    h = 1.5 * d
+    disc = Domain(Rectangle((0.0, 0.0), (L, H)), periodic={0: (0.0, L)},
+                  wall_name="plates").discretise(d, kernel.radius(h))
+    p = disc.to_particles(1.0)
+    idx = disc.wall_indices("plates")
+    wall = make_wall(registry.get("boundaries", "mls_wall"), idx, np.zeros(2),
+                     surface_points=disc.surface[idx])
+    if radius is not None:
+        wall = attrs.evolve(wall, radius=radius)
+    p.v[p.fluid] = eps * np.random.default_rng(3).standard_normal((int(p.fluid.sum()), 2))
+    sim = sl.Simulation(particles=p, kernel=kernel, h=h,
+                        eos=registry.create("eos", "linear", c=1.0, rho0=1.0),
+                        density=registry.create("density", "consistent_continuity"),
+                        viscosity=registry.create("viscosity", "consistent_laplacian", mu=1e-3),
+                        boundaries=[PeriodicBoundary(0, 0.0, L), wall],
+                        integrator=registry.create("integrators", "leapfrog"))
+    sim.model.rates(sim.particles, 0.0)
+    y = sim.particles.x[idx, 1]
+    depth = np.round(np.minimum(np.abs(y), np.abs(y - H)) / d, 6)
+    v = sim.particles.v[idx]
+    return {float(k): float(np.sqrt(np.mean(v[depth == k] ** 2)) / eps)
+            for k in np.unique(depth)}
+
+
+def test_mls_wall_does_not_amplify_particle_noise_into_the_wall():
+    # The virtual particles lie outside the fitted data and the quadratic extrapolation
+    # multiplies the fluid's particle-scale noise; they are in the support of every fluid
+    # particle next to the wall, which feeds it back. For independent noise the rms gain is
+    # the 2-norm of the extrapolation weights: 2.0 at 1.5 Δ deep with the default fit over
+    # 1.5 supports, 6.0 with one support, which grew into a particle-scale oscillation along
+    # the plates of the DFG channel (ExtrapolatedWall.radius). 3 allowed.
+    gain = _ghost_noise_gain()
+    assert max(gain.values()) < 3.0
+    assert max(_ghost_noise_gain(radius=1.0).values()) > 5.0   # the test sees the difference
