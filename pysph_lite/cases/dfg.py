@@ -44,16 +44,24 @@ high-accuracy values of later finite-element computations, are shipped in
 
 **Measurement.**
 
-At every report time: the force on the cylinder (``forces.csv``), the
-pressure on its surface at every 5° (``profiles.csv``, columns ``theta``,
-``p_surface``) and ``u`` on the wake's axis ``y = 0.2`` behind it
-(``x_wake``, ``u_wake``), all by the quadratic least-squares fit of the
-fluid particles around each point (:mod:`pysph_lite.sampling`). ``errors``
-holds the instantaneous relative deviations of ``c_D``, ``c_L`` and ``Δp``
-from the benchmark values (for 2D-2 from the maxima, so only indicative);
-the benchmark quantities themselves are computed from the time series over
-the last ``window`` seconds (:meth:`DFGCylinderCase.results`): for 2D-1 the
-means of ``c_D``, ``c_L``, ``Δp`` and ``L_a`` from the last wake line; for
+At every report time: the force on the cylinder (``forces.csv``) twice, as
+the traction integrated over its surface (``cylinder``) and as the momentum
+balance of the fluid in a rectangle around it (``cylinder_balance``,
+:meth:`DFGCylinderCase.momentum_balance`), the pressure on its surface at
+every 5° (``profiles.csv``, columns ``theta``, ``p_surface``) and ``u`` on
+the wake's axis ``y = 0.2`` behind it (``x_wake``, ``u_wake``), all by the
+quadratic least-squares fit of the fluid particles around each point
+(:mod:`pysph_lite.sampling`). The pressure next to the cylinder carries a
+particle-scale pattern that the surface traction picks up (its c_D about
+twice the benchmark's at D/Δ = 10, docs/open_boundaries.md); the balance,
+taken over lines half a diameter and more away, does not. ``errors`` holds
+the instantaneous relative deviations of ``c_D``, ``c_L`` (of the balance)
+and ``Δp`` from the benchmark values (for 2D-2 from the maxima, so only
+indicative); the benchmark quantities themselves are computed from the
+time series over the last ``window`` seconds
+(:meth:`DFGCylinderCase.results`): for 2D-1 the means of ``c_D``, ``c_L``
+(of the balance; of the surface traction as ``cd_surface``,
+``cl_surface``), ``Δp`` and ``L_a`` from the last wake line; for
 2D-2 ``St`` from the lift's zero crossings, the maxima of ``c_D`` and
 ``c_L`` and ``Δp`` half a period after the last maximum of ``c_L``.
 ``summary.json`` holds them as ``cd``, ``cl``, ``dp`` (and ``st``, ``la``)
@@ -170,7 +178,8 @@ class DFGCylinderCase(LatticeCase):
         the start-up hardly rings it; 1 s for 2D-2, where c is five times higher).
     window:
         Length of the end of the run over which the benchmark quantities are taken, s
-        (None: 1 s for 2D-1, 1.5 s for 2D-2).
+        (None: 2 s for 2D-1, the period 4 L/c ≈ 2 s of the channel's quarter-wave acoustic
+        mode, which the start-up leaves ringing at a few per cent of c_D; 1.5 s for 2D-2).
     relaxation:
         Time constant of the outlet's running mean of the outflow velocity, s (None:
         0.2 s for 2D-1, 0.05 s for 2D-2, below the shedding period). While the inflow
@@ -263,11 +272,11 @@ class DFGCylinderCase(LatticeCase):
         """The end of the run the benchmark quantities are taken over, s."""
         if self.window is not None:
             return float(self.window)
-        return 1.0 if self.benchmark == "2D-1" else 1.5
+        return 2.0 if self.benchmark == "2D-1" else 1.5
 
     @property
     def default_t_end(self) -> float:  # type: ignore[override]
-        """8 s for 2D-1 (steady to 0.1 % in c_D), 8 s for 2D-2 (shedding established)."""
+        """8 s: 2D-1 steady (the 3 s ramp and five more seconds), 2D-2 shedding."""
         return 8.0
 
     def velocity_scale(self) -> float:
