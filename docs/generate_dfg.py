@@ -29,27 +29,41 @@ def _case(run: Path) -> DFGCylinderCase:
     return DFGCylinderCase(benchmark=s["benchmark"], n=int(s["resolution"]))
 
 
+def _running_mean(t: np.ndarray, f: np.ndarray, width: float) -> np.ndarray:
+    """Mean of ``f`` over the last ``width`` seconds before each sample."""
+    c = np.concatenate([[0.0], np.cumsum(f)])
+    k = np.searchsorted(t, t - width, side="right")
+    idx = np.arange(t.size) + 1
+    return (c[idx] - c[k]) / (idx - k)
+
+
 def forces_figure(runs: list[Path], path: Path) -> None:
-    fig = Figure(figsize=(9.0, 3.4), dpi=100)
+    fig = Figure(figsize=(9.0, 3.4), dpi=80)
     a1, a2 = fig.subplots(1, 2)
     for k, run in enumerate(runs):
         case = _case(run)
         rows = _read_forces(run / "forces.csv")
-        for body, ls, what in (("cylinder_balance", "-", "momentum balance"),
-                               ("cylinder", ":", "surface traction")):
-            s = case.series([], rows, body=body)
-            a1.plot(s["t"], s["cd"], ls, color=f"C{k}", lw=0.9,
-                    label=f"D/Δ = {case.n}, {what}")
-            a2.plot(s["t"], s["cl"], ls, color=f"C{k}", lw=0.9)
+        bal = case.series([], rows, body="cylinder_balance")
+        sur = case.series([], rows, body="cylinder")
+        a1.plot(bal["t"], bal["cd"], "-", color=f"C{k}", lw=0.7,
+                label=f"D/Δ = {case.n}, momentum balance")
+        a1.plot(sur["t"], _running_mean(sur["t"], sur["cd"], 0.25), ":", color=f"C{k}",
+                lw=1.0, label=f"D/Δ = {case.n}, surface traction (0.25 s mean)")
+        a2.plot(bal["t"], _running_mean(bal["t"], bal["cl"], 0.5), "-", color=f"C{k}", lw=0.9,
+                label=f"D/Δ = {case.n}, momentum balance")
+        a2.plot(sur["t"], _running_mean(sur["t"], sur["cl"], 0.5), ":", color=f"C{k}", lw=1.0,
+                label=f"D/Δ = {case.n}, surface traction")
     ref = reference()["2D-1"]
-    for ax, q, name, lim in ((a1, "cd", "$c_D$", (0, 16)), (a2, "cl", "$c_L$", (-1.5, 1.5))):
+    for ax, q, name, lim in ((a1, "cd", "$c_D$", (0, 16)),
+                             (a2, "cl", "$c_L$, 0.5 s running mean", (-0.3, 0.3))):
         for key in ("lower", "upper"):
             ax.axhline(float(ref[q][key]), color="k", lw=0.6, ls="--")
         ax.set_ylim(*lim)
         ax.set_xlabel("t (s)")
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
-    a1.legend(fontsize=7, loc="upper left")
+    a1.legend(fontsize=7, loc="upper right")
+    a2.legend(fontsize=7, loc="lower right")
     fig.suptitle("DFG 2D-1 (Re = 20): benchmark bounds dashed", fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
@@ -60,12 +74,17 @@ def velocity_figure(run: Path, path: Path) -> None:
     last = index["snapshots"][-1]
     snap = np.load(run / last["files"][0])
     x, v, fluid = snap["x"], snap["v"], snap["fluid"].astype(bool)
-    keep = fluid & (x[:, 0] < 0.9)
-    speed = np.linalg.norm(v[keep], axis=1)
-    fig = Figure(figsize=(9.0, 3.6), dpi=100)
+    keep = fluid & (x[:, 0] < 0.95)
+    from scipy.interpolate import griddata
+
+    # the particles' speed on a grid of Δ/2 (linear interpolation; blank inside the cylinder)
+    gx, gy = np.meshgrid(np.linspace(0.0, 0.9, 361), np.linspace(0.0, 0.41, 165))
+    speed = griddata(x[keep], np.linalg.norm(v[keep], axis=1), (gx, gy), method="linear")
+    speed[np.hypot(gx - CENTRE[0], gy - CENTRE[1]) < 0.5 * DIAMETER] = np.nan
+    fig = Figure(figsize=(9.0, 3.3), dpi=80)
     ax = fig.subplots()
-    sc = ax.scatter(x[keep, 0], x[keep, 1], c=speed, s=1.5, cmap="viridis", lw=0,
-                    vmin=0.0, vmax=float(np.percentile(speed, 99.5)))
+    sc = ax.imshow(speed, origin="lower", extent=(0.0, 0.9, 0.0, 0.41), cmap="viridis",
+                   vmin=0.0, vmax=float(np.nanpercentile(speed, 99.5)))
     th = np.linspace(0.0, 2 * np.pi, 200)
     ax.plot(CENTRE[0] + 0.5 * DIAMETER * np.cos(th), CENTRE[1] + 0.5 * DIAMETER * np.sin(th),
             "w-", lw=0.8)

@@ -193,7 +193,8 @@ def test_restart_is_bit_identical_while_particles_cross():
 def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, t_end):
     # A few report times of the coarsest resolution (D/Δ = 10) during the inflow's ramp:
     # the plumbing of the benchmark (forces.csv, cd/cl/dp in summary.json, the mass
-    # account of inlet and outlet). Its accuracy is measured by long runs (docs/dfg.md).
+    # account of inlet and outlet). Its accuracy is measured by long runs
+    # (docs/open_boundaries.md).
     from pysph_lite.cases.dfg import DFGCylinderCase
 
     out = tmp_path / "dfg"

@@ -181,9 +181,13 @@ def test_mls_wall_does_not_amplify_particle_noise_into_the_wall():
     # The virtual particles lie outside the fitted data and the quadratic extrapolation
     # multiplies the fluid's particle-scale noise; they are in the support of every fluid
     # particle next to the wall, which feeds it back. For independent noise the rms gain is
-    # the 2-norm of the extrapolation weights: 2.0 at 1.5 Δ deep with the default fit over
-    # 1.5 supports, 6.0 with one support, which grew into a particle-scale oscillation along
-    # the plates of the DFG channel (ExtrapolatedWall.radius). 3 allowed.
-    gain = _ghost_noise_gain()
-    assert max(gain.values()) < 3.0
-    assert max(_ghost_noise_gain(radius=1.0).values()) > 5.0   # the test sees the difference
+    # the 2-norm of the extrapolation weights: 2.0 at 1.5 Δ deep with the fit over 1.5
+    # supports the DFG case uses, 6.0 with one support (the default), which grew into a
+    # particle-scale oscillation along the plates of the DFG channel
+    # (ExtrapolatedWall.radius). 3 allowed.
+    assert max(_ghost_noise_gain(radius=1.5).values()) < 3.0
+    assert max(_ghost_noise_gain().values()) > 5.0     # the test sees the difference
+    from pysph_lite.cases.dfg import DFGCylinderCase
+
+    walls = [b for b in DFGCylinderCase(n=10).build().boundaries if hasattr(b, "radius")]
+    assert len(walls) == 2 and all(w.radius == 1.5 for w in walls)

@@ -58,9 +58,10 @@ conformance kit's :func:`~pysph_lite.testing.check_boundary` build one with
     (required) the wall's velocity, shape (d,), m/s.
 ``surface_points``
     each virtual particle's foot point on the wall surface, (M, d), m.
-``ghost_velocity``, ``ghost_gradient``, ``pressure``
-    what the virtual particles carry and how their pressure is found
-    (``mls_wall``'s options; passed only when set).
+``ghost_velocity``, ``ghost_gradient``, ``pressure``, ``radius``
+    what the virtual particles carry, how their pressure is found and over
+    what radius the fluid is fitted (``mls_wall``'s options; passed only when
+    set).
 ``angular_velocity``, ``centre``, ``moves``
     rotation about an axis and whether the particles are displaced by the
     motion (see :class:`~pysph_lite.boundaries.WallBoundary`; passed only when
@@ -181,7 +182,7 @@ class BoundaryCondition(ABC):
 WALL_REQUIRED: tuple[str, ...] = ("indices", "velocity")
 WALL_OPTIONAL: tuple[str, ...] = ("surface_points", "ghost_velocity", "ghost_gradient",
                                    "angular_velocity", "centre", "moves", "quadrature", "body",
-                                   "pressure")
+                                   "pressure", "radius")
 
 
 def constructor_arguments(cls: type) -> frozenset[str] | None:

@@ -750,16 +750,18 @@ class ExtrapolatedWall(WallBoundary):
     order:
         Polynomial degree, 1 or 2.
     radius:
-        Fit radius in units of the kernel support radius (default 1.5). The virtual
-        particles lie up to a support deep in the wall, outside the fitted data, and
-        the extrapolation multiplies the fluid's particle-scale noise by the sum of the
-        absolute values of its weights: on a lattice next to a flat wall with the
-        Wendland C2 kernel at ``h = 1.5 Δ``, a quadratic fit over one support (13 fluid
-        particles for 5 coefficients) gives 10 at 1.5 Δ and 24 at 2.5 Δ deep, over 1.5
-        supports (30 particles) 6 and 12. With the smaller radius the noise fed back
-        through the virtual particles grew into a particle-scale oscillation along the
-        walls of a channel with a cylinder (the DFG benchmark, D/Δ = 10, from
-        t ≈ 1 s to divergence at 2.4 s); with 1.5 supports it does not.
+        Fit radius in units of the kernel support radius. The virtual particles lie up to
+        a support deep in the wall, outside the fitted data, and the extrapolation
+        multiplies the fluid's particle-scale noise by the norm of its weights: on a
+        lattice next to a flat wall with the Wendland C2 kernel at ``h = 1.5 Δ``, the
+        quadratic fit over one support (13 fluid particles for 5 coefficients) multiplies
+        independent noise by 6 (rms) at 1.5 Δ deep, over 1.5 supports (30 particles) by
+        2. With one support the noise fed back through the virtual particles grew into a
+        particle-scale oscillation along the plates of a channel with a cylinder in a
+        flow ramped from rest (the DFG benchmark at D/Δ = 10, from t ≈ 1 s to divergence
+        at 2.4 s); with 1.5 supports it did not. A wider fit resolves a curved wall less
+        well, though: the periodic cylinder array at n = 20 (cylinder radius 5 Δ) gives
+        K 1.4 % low with 1.5 supports, 0.04 % with one, so the default stays 1.
     ghost_velocity:
         ``"extrapolated"``: virtual particles carry the fitted velocity (default);
         ``"wall"``: they carry the wall velocity (as :class:`FixedWall`), while
@@ -785,7 +787,7 @@ class ExtrapolatedWall(WallBoundary):
 
     surface_points: np.ndarray = attrs.field(kw_only=True, converter=_points)
     order: int = attrs.field(default=2, kw_only=True, validator=one_of((1, 2)))
-    radius: float = attrs.field(default=1.5, kw_only=True, validator=positive)
+    radius: float = attrs.field(default=1.0, kw_only=True, validator=positive)
     ghost_velocity: str = attrs.field(default="extrapolated", kw_only=True,
                                       validator=one_of(("extrapolated", "wall")))
     ghost_gradient: str = attrs.field(default="extrapolated", kw_only=True,

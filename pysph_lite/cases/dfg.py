@@ -34,9 +34,9 @@ high-accuracy values of later finite-element computations, are shipped in
   ``p = 0``); ``L_b`` is the kernel's support plus the exchange lag
   (a quarter spacing), rounded up to whole spacings.
 * Walls: ``mls_wall`` (quadratic extrapolation that meets no-slip on the
-  surface) on the plates and the cylinder; the cylinder's wall carries a
-  quadrature of ``8 n`` equally spaced points on the circle over which the
-  force is integrated (:mod:`pysph_lite.forces`).
+  surface, fitted over 1.5 kernel supports) on the plates and the cylinder;
+  the cylinder's wall carries a quadrature of ``8 n`` equally spaced points
+  on the circle over which the force is integrated (:mod:`pysph_lite.forces`).
 * Fluid: weakly compressible, linear equation of state with ``c = 15 U_m``
   (Mach number about 0.07 on the fastest streamline), the consistent
   operators of the channel cases (quadratic-fit divergence and Laplacian),
@@ -337,10 +337,14 @@ class DFGCylinderCase(LatticeCase):
         cyl = disc.wall_indices("cylinder")
         cls = registry.get("boundaries", self.choice("wall"))
         zero = np.zeros(2)
+        # The fit of mls_wall over 1.5 supports: over one, its extrapolation into the wall
+        # amplifies particle noise (6 times, rms) into an oscillation that grew along the
+        # plates and diverged at t = 2.4 s (ExtrapolatedWall.radius).
+        fit = 1.5
         walls = [make_wall(cls, plates, zero, surface_points=disc.surface[plates],
-                           body="plates"),
+                           body="plates", radius=fit),
                  make_wall(cls, cyl, zero, surface_points=disc.surface[cyl],
-                           quadrature=self.quadrature(), body="cylinder")]
+                           quadrature=self.quadrature(), body="cylinder", radius=fit)]
         tau = self.relaxation if self.relaxation is not None else (
             0.2 if self.benchmark == "2D-1" else 0.05)
         ends = [VelocityInlet(inlet, (0.0, 0.0), (1.0, 0.0), lb, lag=self.lag,
