@@ -48,11 +48,12 @@ def diffusion_pair(i, j, dx, r, W, F, P, prm, acc):
 
 def diffusion_term(setup: Setup, delta: float) -> Term:
     """The density diffusion of δ-SPH (Molteni & Colagrossi 2009, Comput. Phys. Commun.
-    180:861) added to an integrated density rate:
+    180:861) added to an integrated density rate::
 
-        dρ_a/dt += δ h c Σ_b 2 (ρ_b - ρ_a) (x_b - x_a)·∇_a W_ab / |x_ab|² V_b
+        dρ_a/dt += δ h c Σ_b 2 (ρ_b - ρ_a) (x_b - x_a)·∇_a W_ab / r_ab² V_b
 
-    (``c`` the equation of state's sound speed, ``V_b = m_b/ρ_b``). A Laplacian of the
+    (``r_ab = |x_a - x_b|``, ``c`` the equation of state's sound speed,
+    ``V_b = m_b/ρ_b``). A Laplacian of the
     density scaled to act on the particle scale: it damps the particle-to-particle
     pressure noise of a weakly compressible fluid (which its acoustic waves carry
     undamped) and vanishes for a uniform density. It does not keep a hydrostatic
