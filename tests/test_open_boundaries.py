@@ -193,7 +193,8 @@ def test_restart_is_bit_identical_while_particles_cross():
 def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, t_end):
     # A few report times of the coarsest resolution (D/Δ = 10) during the inflow's ramp:
     # the plumbing of the benchmark (forces.csv, cd/cl/dp in summary.json, the mass
-    # account of inlet and outlet). Its accuracy is measured by long runs (docs/dfg.md).
+    # account of inlet and outlet). Its accuracy is measured by long runs
+    # (docs/open_boundaries.md).
     from pysph_lite.cases.dfg import DFGCylinderCase
 
     out = tmp_path / "dfg"
@@ -204,7 +205,8 @@ def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, t_e
     header, rows = rows[0], rows[1:]
     assert header[:4] == ["t", "body", "fx", "fy"]
     cyl = [r for r in rows if r[1] == "cylinder"]
-    assert len(cyl) == round(t_end / 0.01) and {r[1] for r in rows} == {"cylinder"}
+    assert len(cyl) == round(t_end / 0.01)
+    assert {r[1] for r in rows} == {"cylinder", "cylinder_balance"}
     case = DFGCylinderCase(benchmark=benchmark, n=10)
     cd, cl = case.coefficients(np.array([float(cyl[-1][2]), float(cyl[-1][3])]))
     assert s["benchmark"] == benchmark and s["resolution"] == 10
@@ -213,9 +215,12 @@ def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, t_e
         assert s["st"] is None and s["dp"] is None
         assert s["cd"] == pytest.approx(max(case.coefficients(np.array(
             [float(r[2]), float(r[3])]))[0] for r in cyl), rel=1e-12)
-    if benchmark == "2D-1":  # the mean over the window
-        assert math.isfinite(s["dp"])
+    if benchmark == "2D-1":  # the means over the window: of the momentum balance's force
+        bal = [r for r in rows if r[1] == "cylinder_balance"]
+        assert math.isfinite(s["dp"]) and len(bal) == len(cyl)
         assert s["cd"] == pytest.approx(np.mean([case.coefficients(np.array(
+            [float(r[2]), float(r[3])]))[0] for r in bal]), rel=1e-12)
+        assert s["cd_surface"] == pytest.approx(np.mean([case.coefficients(np.array(
             [float(r[2]), float(r[3])]))[0] for r in cyl]), rel=1e-12)
         assert cd != 0.0 and cl != 0.0
     assert abs(s["mass"]["relative_imbalance"]) <= 4 * np.finfo(float).eps
@@ -249,3 +254,61 @@ def test_an_inlet_deletes_fluid_pushed_back_into_its_lattice():
     q.x[0, 0] = 0.1
     ch = outlet.exchange(q, 0.0, 0.1)
     assert ch.claim.tolist() == [4] and ch.remove.size == 0 and ch.add is None
+
+
+
+def _uniform_stream(n: int = 40, ny: int = 8) -> sl.Simulation:
+    """A uniform stream ``U = 0.1`` m/s along the strip [0, 1] m (periodic across), from a
+    velocity inlet to an outlet held at ``p = 0``; c = 1 m/s, ρ0 = 1 kg/m³, no force."""
+    from pysph_lite.boundaries.periodic import PeriodicBoundary
+    from pysph_lite.registry import create
+
+    L, c, rho0, U = 1.0, 1.0, 1.0, 0.1
+    d = L / n
+    k = create("kernels", "quintic_spline", dim=2)
+    nb = math.ceil((k.radius(d) + 0.25 * d) / d)
+    X, Y = np.meshgrid((np.arange(-nb, n + nb) + 0.5) * d, (np.arange(ny) + 0.5) * d,
+                       indexing="xy")
+    x = np.column_stack([X.ravel(), Y.ravel()])
+    v = np.zeros_like(x)
+    v[:, 0] = U
+    parts = sl.Particles(x=x, v=v, m=np.full(len(x), rho0 * d * d), rho=np.full(len(x), rho0),
+                         fluid=(x[:, 0] > 0) & (x[:, 0] < L))
+    left, right = np.flatnonzero(x[:, 0] < 0), np.flatnonzero(x[:, 0] > L)
+    bcs = [VelocityInlet(left, (0.0, 0.0), (1.0, 0.0), nb * d, lag=0.25 * d,
+                         profile=(U, 0.0)),
+           PressureBoundary(right, (L, 0.0), (-1.0, 0.0), nb * d, lag=0.25 * d,
+                            pressure=0.0, feeds=False),
+           PeriodicBoundary(1, 0.0, ny * d)]
+    return sl.Simulation(
+        particles=parts, kernel=k, h=d, eos=create("eos", "linear", c=c, rho0=rho0),
+        density=create("density", "consistent_continuity"),
+        viscosity=create("viscosity", "morris", mu=1e-4), boundaries=bcs,
+        integrator=create("integrators", "leapfrog"),
+        bounds=(np.array([-nb * d, -np.inf]), np.array([L + nb * d, np.inf])))
+
+
+def test_released_inlet_particles_enter_with_the_flows_density():
+    # A uniform stream is an exact steady state at any uniform pressure: no force, no
+    # change of density. Run it at p = 0, then raise the pressure of the fluid and of the
+    # outlet to P1 (the state stays exact) and run on while columns of particles enter.
+    # The inlet's buffer takes the fluid's pressure, and so density, at every evaluation;
+    # a particle it releases must carry that density into the fluid. One that enters with
+    # the density the integrator kept for it (the buffer particle has no density rate, so
+    # that is the value of its first evaluation, ρ0 here) is a column P1/c² too light: a
+    # pressure deficit of P1 at every release.
+    sim = _uniform_stream()
+    sim.run(0.1)
+    P1 = 0.01
+    p = sim.particles
+    p.rho[p.fluid] += P1                              # c = 1: ρ - ρ0 = p/c²
+    p.p[p.fluid] = P1
+    sim.boundaries[1].pressure = P1
+    sim.run(0.85)                                     # three columns released and replaced
+    p = sim.particles
+    assert sim.ledger.report(p)["particles_in"] >= 3 * 8
+    f = p.fluid
+    # 1 % of the deficit: the buffer's fitted pressure is exact for a uniform field and the
+    # lattice moves rigidly, so what is left is round-off.
+    assert np.max(np.abs(p.rho[f] - (1.0 + P1))) < 0.01 * P1
+    assert np.max(np.abs(p.p[f] - P1)) < 0.01 * P1
