@@ -262,14 +262,10 @@ def _uniform_stream(n: int = 40, ny: int = 8) -> sl.Simulation:
     velocity inlet to an outlet held at ``p = 0``; c = 1 m/s, ρ0 = 1 kg/m³, no force."""
     from pysph_lite.boundaries.periodic import PeriodicBoundary
     from pysph_lite.registry import create
+    from pysph_lite.testing.flows import strip_lattice
 
     L, c, rho0, U = 1.0, 1.0, 1.0, 0.1
-    d = L / n
-    k = create("kernels", "quintic_spline", dim=2)
-    nb = math.ceil((k.radius(d) + 0.25 * d) / d)
-    X, Y = np.meshgrid((np.arange(-nb, n + nb) + 0.5) * d, (np.arange(ny) + 0.5) * d,
-                       indexing="xy")
-    x = np.column_stack([X.ravel(), Y.ravel()])
+    d, k, nb, x = strip_lattice(n, ny)
     v = np.zeros_like(x)
     v[:, 0] = U
     parts = sl.Particles(x=x, v=v, m=np.full(len(x), rho0 * d * d), rho=np.full(len(x), rho0),

@@ -8,9 +8,22 @@ import numpy as np
 
 from ..boundaries.open import NonReflectingOutlet, PressureBoundary
 from ..boundaries.periodic import PeriodicBoundary
+from ..kernels.base import Kernel
 from ..particles import Particles
 from ..registry import create
 from ..simulation import Simulation
+
+
+def strip_lattice(n: int, ny: int) -> tuple[float, Kernel, int, np.ndarray]:
+    """The lattice of the strip [0, 1] m, ``n`` spacings long and ``ny`` across, with ``nb``
+    columns beyond each end for the open boundaries' buffers: ``(Δ, kernel, nb, x)``, the
+    quintic spline at h = Δ."""
+    d = 1.0 / n
+    k = create("kernels", "quintic_spline", dim=2)
+    nb = math.ceil((k.radius(d) + 0.25 * d) / d)
+    X, Y = np.meshgrid((np.arange(-nb, n + nb) + 0.5) * d, (np.arange(ny) + 0.5) * d,
+                       indexing="xy")
+    return d, k, nb, np.column_stack([X.ravel(), Y.ravel()])
 
 
 def acoustic_pulse(kind: str, n: int = 100, ny: int = 8, A: float = 1e-3, x0: float = 0.5,
@@ -23,12 +36,7 @@ def acoustic_pulse(kind: str, n: int = 100, ny: int = 8, A: float = 1e-3, x0: fl
     if kind not in ("nonreflecting", "pressure"):
         raise ValueError(f"kind must be 'nonreflecting' or 'pressure', got {kind!r}")
     L, c, rho0 = 1.0, 1.0, 1.0
-    d = L / n
-    k = create("kernels", "quintic_spline", dim=2)
-    nb = math.ceil((k.radius(d) + 0.25 * d) / d)
-    X, Y = np.meshgrid((np.arange(-nb, n + nb) + 0.5) * d, (np.arange(ny) + 0.5) * d,
-                       indexing="xy")
-    x = np.column_stack([X.ravel(), Y.ravel()])
+    d, k, nb, x = strip_lattice(n, ny)
     pr = A * np.exp(-((x[:, 0] - x0) / w) ** 2)
     v = np.zeros_like(x)
     v[:, 0] = pr / (rho0 * c)
@@ -48,4 +56,4 @@ def acoustic_pulse(kind: str, n: int = 100, ny: int = 8, A: float = 1e-3, x0: fl
         bounds=(np.array([-nb * d, -np.inf]), np.array([L + nb * d, np.inf])))
 
 
-__all__ = ["acoustic_pulse"]
+__all__ = ["acoustic_pulse", "strip_lattice"]
