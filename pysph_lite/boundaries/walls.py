@@ -41,6 +41,7 @@ acceleration too, ``(g - a_w)·(x_w - x_f)`` with the centripetal
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import ClassVar
 
 import attrs
@@ -66,14 +67,24 @@ def _index_array(value: object) -> np.ndarray:
     return arr.astype(np.intp)
 
 
-def _vector(value: object) -> np.ndarray | None:
-    if value is None:
-        return None
-    try:
-        return np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigurationError(f"a wall velocity must be d numbers (m/s), got {value!r:.80}"
-                                 ) from None
+def _vector(what: str) -> Callable[[object], np.ndarray | None]:
+    """Converter for a wall's ``what`` (e.g. ``"velocity (m/s)"``): d finite numbers, or None
+    (a text that reads as a number is not one)."""
+    def convert(value: object) -> np.ndarray | None:
+        if value is None:
+            return None
+        try:
+            if isinstance(value, (str, bytes)):
+                raise TypeError
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            arr = None
+        if arr is None or arr.ndim != 1 or not np.all(np.isfinite(arr)):
+            raise ConfigurationError(f"a wall's {what} must be d finite numbers, "
+                                     f"got {value!r:.80}")
+        return arr
+
+    return convert
 
 
 def _angular(value: object) -> np.ndarray | None:
@@ -155,10 +166,12 @@ class WallBoundary(BoundaryCondition):
     """
 
     indices: np.ndarray = attrs.field(converter=_index_array)
-    velocity: np.ndarray | None = attrs.field(default=None, converter=_vector)
+    velocity: np.ndarray | None = attrs.field(default=None,
+                                               converter=_vector("velocity (m/s)"))
     angular_velocity: np.ndarray | None = attrs.field(default=None, kw_only=True,
                                                       converter=_angular)
-    centre: np.ndarray | None = attrs.field(default=None, kw_only=True, converter=_vector)
+    centre: np.ndarray | None = attrs.field(default=None, kw_only=True,
+                                             converter=_vector("centre (m)"))
     moves: bool = attrs.field(default=True, kw_only=True, validator=boolean)
     quadrature: SurfaceQuadrature | None = attrs.field(default=None, kw_only=True)
     body: str | None = attrs.field(default=None, kw_only=True)
