@@ -308,3 +308,30 @@ def test_released_inlet_particles_enter_with_the_flows_density():
     # lattice moves rigidly, so what is left is round-off.
     assert np.max(np.abs(p.rho[f] - (1.0 + P1))) < 0.01 * P1
     assert np.max(np.abs(p.p[f] - P1)) < 0.01 * P1
+
+
+def test_dfg_momentum_balance_is_exact_for_quadratic_fields():
+    # The balance F = ∮ (σ·n - ρ u (u·n)) dS over the box, from fits at its sides, for a
+    # fluid state where the fit is exact: p = a x and u = (y², 0). Then the pressure gives
+    # -a A e_x (A the box's area), the viscous stress μ ∫ ∇²u dA = 2 μ A e_x, and the
+    # momentum fluxes through opposite sides cancel; nothing else is left. The midpoint
+    # quadrature is exact for these integrands and the quadratic fits reproduce the
+    # fields, so only round-off remains (|F| ≈ 0.03 N/m).
+    import types
+
+    from pysph_lite.cases.dfg import BALANCE_BOX, NU, RHO, DFGCylinderCase
+    from pysph_lite.registry import create
+
+    d = 0.01
+    X, Y = np.meshgrid(np.arange(0.0, 0.5, d), np.arange(0.0, 0.41, d), indexing="xy")
+    x = np.column_stack([X.ravel(), Y.ravel()])
+    a = 0.3
+    v = np.column_stack([x[:, 1] ** 2, np.zeros(len(x))])
+    parts = sl.Particles(x=x, v=v, m=np.full(len(x), RHO * d * d), rho=np.full(len(x), RHO),
+                         fluid=np.ones(len(x), dtype=bool), p=a * x[:, 0])
+    sim = types.SimpleNamespace(particles=parts, h=1.5 * d,
+                                kernel=create("kernels", "wendland_c2", dim=2))
+    x0, x1, y0, y1 = BALANCE_BOX
+    area = (x1 - x0) * (y1 - y0)
+    F = DFGCylinderCase(benchmark="2D-1", n=10).momentum_balance(sim)
+    assert pytest.approx([(-a + 2.0 * NU * RHO) * area, 0.0], abs=1e-9) == F
