@@ -113,6 +113,12 @@ class CaseSize:
     dim: int
 
 
+def l2_linf(err: np.ndarray) -> dict[str, float]:
+    """``{"l2": root mean square, "linf": largest magnitude}`` of relative errors ``err``."""
+    err = np.asarray(err, dtype=float)
+    return {"l2": float(np.sqrt(np.mean(err * err))), "linf": float(np.max(np.abs(err)))}
+
+
 @attrs.frozen
 class Case(ABC):
     """A flow problem: parameters (attrs fields), presets, exact solution and metrics.

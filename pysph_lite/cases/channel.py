@@ -46,7 +46,7 @@ from ..validators import (
     registered_wall,
     unit_interval,
 )
-from .base import Case, CaseSize
+from .base import Case, CaseSize, l2_linf
 
 _SEED_C = math.sqrt(5e-12)
 
@@ -355,7 +355,7 @@ class ChannelCase(Case):
         p = sim.particles
         fl = p.fluid
         err = (p.v[fl, 0] - self.exact(p.x[fl, 1], sim.t)) / self.velocity_scale()
-        return {"l2": float(np.sqrt(np.mean(err * err))), "linf": float(np.max(np.abs(err)))}
+        return l2_linf(err)
 
     def profile(self, sim: Simulation) -> dict[str, np.ndarray]:
         p = sim.particles

@@ -60,7 +60,7 @@ from ..validators import (
     registered_wall,
     unit_interval,
 )
-from .base import CaseSize, LatticeCase, ValidationRun
+from .base import CaseSize, LatticeCase, ValidationRun, l2_linf
 from .channel import CHANNEL_PRESET_DESCRIPTIONS, CHANNEL_PRESETS
 
 #: Times (s) of the seed paper's profiles; 1 s is steady state.
@@ -248,7 +248,7 @@ class PipeCase(LatticeCase):
         fl = p.fluid
         r = np.hypot(p.x[fl, 1], p.x[fl, 2])
         err = (p.v[fl, 0] - self.exact(r, sim.t)) / self.v0
-        return {"l2": float(np.sqrt(np.mean(err * err))), "linf": float(np.max(np.abs(err)))}
+        return l2_linf(err)
 
     def summary_entries(self, sim: Simulation) -> dict[str, Any]:
         return {"radius": self.radius, "nu": self.nu, "F": self.F, "v0": self.v0,
