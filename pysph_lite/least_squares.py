@@ -153,7 +153,7 @@ def velocity_fit(setup: Setup) -> Term:
     # Phase: a required term runs in the phase of the first term that needs it.
     return Term("quadratic velocity fit", "force", pair=pair, end=end,
                 params=(1.0 / h, -2.0 * h**4), width=width,
-                fields={"fit_grad": ("n", "d", "d"), "fit_lap": ("n", "d")})
+                fields={"fit_grad": ("n", "d", "d"), "fit_lap": ("n", "d")}, mirrored=True)
 
 
 def fit(ctx: Evaluation, f: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -16,10 +16,11 @@ from pysph_lite.boundaries import FixedWall
 from pysph_lite.cases.base import CaseSize, ValidationRun
 from pysph_lite.cases.poiseuille import PoiseuilleCase
 from pysph_lite.corrections import ShepardCorrection
-from pysph_lite.density import ContinuityDensity
+from pysph_lite.density import ContinuityDensity, DensityScheme
 from pysph_lite.eos import LinearEOS
 from pysph_lite.integrators import SymplecticEuler
 from pysph_lite.kernels import CubicSpline, Kernel
+from pysph_lite.pipeline.terms import Term
 from pysph_lite.testing import (
     ConformanceError,
     check_boundary,
@@ -29,6 +30,7 @@ from pysph_lite.testing import (
     check_eos,
     check_integrator,
     check_kernel,
+    check_mirrored,
 )
 
 
@@ -357,3 +359,28 @@ SMALL = {"ny": 11, "nx": 11}
 def test_case_mistakes(cls, message):
     with pytest.raises(ConformanceError, match=message):
         check_case(cls, params=SMALL, presets=["default"])
+
+
+# ---- a term that claims to be mirrored ------------------------------------------------
+def lopsided_pair(i, j, dx, r, W, F, P, prm, acc):
+    acc[i, 0] += W * P.V[j]
+    acc[j, 0] += 2.0 * W * P.V[i]  # not the mirror image of the line above
+
+
+def copy_end(i, P, prm, acc):
+    P.rho[i] = acc[i, 0]
+
+
+@attrs.frozen
+class LopsidedDensity(DensityScheme):
+    """A summation that claims to be mirrored and is not."""
+
+    def terms(self, setup):
+        return (Term("lopsided sum", "density", pair=lopsided_pair, end=copy_end, width=1,
+                     mirrored=True),)
+
+
+def test_a_term_that_is_not_mirrored_is_caught():
+    with pytest.raises(ConformanceError,
+                       match=r"lopsided sum.*differs between the gather and the pair sweep"):
+        check_mirrored(LopsidedDensity(), dims=(2,), max_examples=1)

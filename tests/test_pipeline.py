@@ -4,6 +4,7 @@ runs uncompiled with a warning, or is refused on backend="numba"; the terms' con
 from __future__ import annotations
 
 import logging
+from pathlib import Path
 
 import attrs
 import numpy as np
@@ -280,7 +281,55 @@ def test_written_in_bodies_give_the_called_functions_results(preset, monkeypatch
         return sim.particles
 
     inlined = run()
-    monkeypatch.setattr(loops, "specialise", lambda *args: None)
+    monkeypatch.setattr(loops, "specialise", lambda *args, **kwargs: None)
     called = run()
     assert_close(inlined, called)
     assert np.abs(called.v).max() > 0
+
+
+# ---- gather phases (mirrored terms) ----------------------------------------------------
+#: Every registered component that builds terms, with what it needs to be built.
+TERM_GROUPS = {"density": {}, "viscosity": {"mu": 1.0}, "shifting": {}, "corrections": {}}
+
+
+@pytest.mark.parametrize(("group", "name"), [(g, n) for g in TERM_GROUPS
+                                             for n in registry.names(g)])
+def test_mirrored_terms_gather_what_the_pair_sweep_sums(group, name):
+    from pysph_lite.testing import check_mirrored
+
+    component = registry.create(group, name, **TERM_GROUPS[group])
+    done = check_mirrored(component, max_examples=2)
+    if name in ("consistent_continuity", "consistent_laplacian"):  # they require the fit
+        assert done == ["mirrored[dim=1]", "mirrored[dim=2]", "mirrored[dim=3]"]
+
+
+def test_a_gather_lists_each_pair_from_both_ends():
+    # The default preset's density phase (the quadratic fit) is a gather: its loop makes no
+    # store into another particle's row, and its list of pairs by second member is the
+    # transpose of the half list.
+    sim = PoiseuilleCase(ny=12, nx=11).build()
+    sim.step(sim.stability_limits()["dt"])
+    model = sim.model
+    fn = model.phases["density"].sweeps[0][0]
+    src = Path(fn.py_func.__code__.co_filename).read_text()
+    assert "gathered density phase" in src and "'reassoc'" in src
+    assert "acc0[j" not in src and "for t in range(tbeg[i], tbeg[i + 1])" in src
+    n = sim.particles.n
+    beg, end = model._beg.astype(np.int64), model._end.astype(np.int64)
+    first = np.repeat(np.arange(n), end - beg)
+    q = np.concatenate([np.arange(b, e) for b, e in zip(beg, end, strict=True)])
+    second = model._act[q].astype(np.int64)
+    order = np.lexsort((first, second))  # by second member, then by first
+    tbeg = model._tbeg.astype(np.int64)
+    assert np.array_equal(np.diff(tbeg), np.bincount(second, minlength=n))
+    total = tbeg[-1]
+    assert np.array_equal(model._tk[:total], first[order])
+    assert np.array_equal(model._tq[:total], q[order])
+    # the fit's accumulator is one row seen by every particle (stride 0)
+    fit = next(t for t in model.phases["density"].terms if t.name == "quadratic velocity fit")
+    assert model._accs[fit].strides[0] == 0
+
+
+def test_term_mirrored_must_be_a_flag():
+    with pytest.raises(ConfigurationError, match="mirrored must be True or False, got 'yes'"):
+        Term("t", "force", pair=summation_pair, mirrored="yes")

@@ -48,6 +48,9 @@ log = logging.getLogger(__name__)
 #: approximate-function rewrites; no assumption that values are finite (NaN
 #: still reaches the run's checks).
 FASTMATH = ("contract", "arcp", "afn")
+#: For gather loops (:func:`pysph_lite.pipeline.loops.sweep_source`): also reassociation,
+#: so that sums across a particle's neighbours may be vectorised.
+GATHER_FASTMATH = (*FASTMATH, "reassoc")
 BACKENDS = ("numba", "python")
 
 _lock = threading.Lock()
@@ -140,11 +143,11 @@ def _inner(f):
 '''
 
 
-def header(what: str, backend: str) -> str:
-    """The first lines of a generated module for ``backend``."""
+def header(what: str, backend: str, fastmath: Sequence[str] = FASTMATH) -> str:
+    """The first lines of a generated module for ``backend`` (LLVM flags ``fastmath``)."""
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
-    setup = JIT_NUMBA.format(fastmath=FASTMATH) if backend == "numba" else JIT_PYTHON
+    setup = JIT_NUMBA.format(fastmath=tuple(fastmath)) if backend == "numba" else JIT_PYTHON
     return HEADER.format(what=what, jit_setup=setup)
 
 
@@ -227,4 +230,5 @@ def dx_tuple(dim: int) -> str:
     return "(" + ", ".join(f"d{k}" for k in range(dim)) + ("," if dim == 1 else "") + ")"
 
 
-__all__ = ["BACKENDS", "FASTMATH", "cache_dir", "dx_tuple", "fingerprint", "header", "load"]
+__all__ = ["BACKENDS", "FASTMATH", "GATHER_FASTMATH", "cache_dir", "dx_tuple", "fingerprint",
+           "header", "load"]

@@ -23,6 +23,10 @@ for one dimension:
   sums but is stored after the body's other statements, so that the stores
   do not stand between the pair's loads and arithmetic.
 
+For a gather (a phase of mirrored terms, :func:`pysph_lite.pipeline.loops.sweep_source`)
+every store into row ``j`` is left out instead: the loop visits each pair
+from both ends.
+
 Anything the rewrite does not understand (a ``return``, a nested function,
 a global that is not a compiled function, a number or the ``math`` or
 ``numpy`` module) leaves the function as it was: it is called, as before.
@@ -237,6 +241,36 @@ def _assigns(body: list[ast.stmt], name: str) -> bool:
     return False
 
 
+def _row_j_store(node: ast.AST) -> bool:
+    """Whether ``node`` stores into row ``j`` of an array (``X[j, ...] = e``, ``... += e``)."""
+    if isinstance(node, ast.AugAssign):
+        targets = [node.target]
+    elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+        targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+    else:
+        return False
+    for tgt in targets:
+        if isinstance(tgt, ast.Subscript):
+            idx = tgt.slice.elts if isinstance(tgt.slice, ast.Tuple) else [tgt.slice]
+            if idx and isinstance(idx[0], ast.Name) and idx[0].id == "j":
+                return True
+    return False
+
+
+class _DropRowJ(ast.NodeTransformer):
+    """Leaves out every store into row ``j`` (a gather loop makes only row ``i``'s sums)."""
+
+    def visit(self, node: ast.AST) -> Any:
+        if _row_j_store(node):
+            return None
+        node = self.generic_visit(node)
+        for field in ("body", "orelse"):
+            block = getattr(node, field, None)
+            if isinstance(block, list) and field == "body" and not block:
+                setattr(node, field, [ast.Pass()])
+        return node
+
+
 def _register_target(node: ast.AugAssign, p_name: str, acc_name: str, row: str = "i"
                      ) -> tuple[str, str] | None:
     """``(label, columns)`` if ``node`` is ``X[row, <int>...] (+|-)= e`` or ``X[row] ...``."""
@@ -261,10 +295,16 @@ def _register_target(node: ast.AugAssign, p_name: str, acc_name: str, row: str =
     return label, "_".join(str(c) for c in rest)
 
 
-def specialise(fn: Callable[..., Any], k: int, dim: int, registers: set[str]) -> Inlined | None:
+def specialise(fn: Callable[..., Any], k: int, dim: int, registers: set[str],
+               gather: bool = False) -> Inlined | None:
     """The body of pair function ``fn`` of term ``k`` as loop source for ``dim`` (module
     docstring), with i-side sums into ``registers`` (field names, ``"acc"``) kept in
-    locals; None if the body cannot be rewritten."""
+    locals; None if the body cannot be rewritten.
+
+    With ``gather`` (a mirrored term, see :attr:`~pysph_lite.pipeline.terms.Term.mirrored`)
+    every store into row ``j`` is left out: the loop visits each pair from both ends and
+    each visit makes only particle ``i``'s sums.
+    """
     fdef = _function_def(fn)
     if fdef is None:
         return None
@@ -323,6 +363,9 @@ def specialise(fn: Callable[..., Any], k: int, dim: int, registers: set[str]) ->
         new_body.extend(out if isinstance(out, list) else [out])
     if rw.failed:
         return None
+    if gather:
+        new_body = [stmt for stmt in (_DropRowJ().visit(s) for s in new_body)
+                    if stmt is not None]
     # i-side sums into registers
     regs: dict[str, str] = {}
     p_name, acc_name = "P", f"acc{k}"

@@ -47,22 +47,29 @@ def geometry_source(dim: int, periodic: Sequence[bool], backend: str,
                     store_kernel: bool = True) -> str:
     """``geometry(...)``: active pairs from the candidate half list.
 
-    Returns the number of active pairs. With ``store_kernel`` it also keeps
+    Returns the number of active pairs. With ``count`` it also counts them by second
+    member for ``transpose``, which lists them from that end (for the gather sweeps).
+    With ``store_kernel`` it also keeps
     ``W = s_w f(r/h)`` and ``F = s_dw f'(r/h)/r`` per pair (else the sweeps
     recompute them: less memory, for 3-D); with :func:`cache_separations` also
     ``DXc[:, q] = x_i - x_j``.
     """
     keep = cache_separations(dim)
     ind = " " * 12
+    # With ``count`` the pass also counts the active pairs of each second member j
+    # into tbeg[j + 1], for ``transpose``.
+    count_zero = ["    if count:", "        for c in range(n + 1):", "            tbeg[c] = 0"]
     lines = [
         codegen.header(f"pair geometry, {dim}-D, periodic {list(periodic)}", backend),
         '_shape = _inner(_inject["shape"])',
         "",
         "",
         "@_jit",
-        "def geometry(x, L, start, nbr, inv_h, s_w, s_dw, rc2, beg, end, act, Wc, Fc, DXc):",
+        "def geometry(x, L, start, nbr, inv_h, s_w, s_dw, rc2, beg, end, act, Wc, Fc, DXc,",
+        "             tbeg, count):",
         "    n = x.shape[0]",
         *codegen.box_lines(dim, periodic, "    "),
+        *count_zero,
         "    q = np.uint64(0)",
         "    for i in range(n):",
         "        beg[i] = q",
@@ -77,6 +84,8 @@ def geometry_source(dim: int, periodic: Sequence[bool], backend: str,
            f"{ind}    Fc[q] = s_dw * df / r"] if store_kernel else []),
         f"{ind}    act[q] = j",
         *([f"{ind}    DXc[{k}, q] = d{k}" for k in range(dim)] if keep else []),
+        f"{ind}    if count:",
+        f"{ind}        tbeg[j + 1] += 1",
         f"{ind}    q += np.uint64(1)",
         "        end[i] = q",
         "    return q",
@@ -95,10 +104,11 @@ def geometry_source(dim: int, periodic: Sequence[bool], backend: str,
         "",
         "",
         "@_jit",
-        "def select(x, L, start, nbr, r, W, dWdr, rc, beg, end, act, Wc, Fc, DXc):",
+        "def select(x, L, start, nbr, r, W, dWdr, rc, beg, end, act, Wc, Fc, DXc, tbeg, count):",
         "    # Kernel values computed outside the loops (a kernel with no compiled shape).",
         "    n = start.shape[0] - 1",
         *codegen.box_lines(dim, periodic, "    "),
+        *count_zero,
         "    q = np.uint64(0)",
         "    for i in range(n):",
         "        beg[i] = q",
@@ -111,18 +121,65 @@ def geometry_source(dim: int, periodic: Sequence[bool], backend: str,
         "                Wc[q] = W[c]",
         "                Fc[q] = dWdr[c] / r[c]",
         *([f"                DXc[{k}, q] = d{k}" for k in range(dim)] if keep else []),
+        "                if count:",
+        "                    tbeg[j + 1] += 1",
         "                q += np.uint64(1)",
         "        end[i] = q",
         "    return q",
+        "",
+        "",
+        "@_jit",
+        "def transpose(n, beg, end, act, tbeg, tq, tk, keep_q):",
+        "    # For every particle j the active pairs (i, j), i < j, in the order of i:",
+        "    # tq[tbeg[j]:tbeg[j+1]] their indices (if keep_q), tk[...] the partners i.",
+        "    # On entry tbeg[j + 1] holds their number (counted by the geometry pass);",
+        "    # it becomes the start of j's entries and then, as they are filled,",
+        "    # their end, which is the start of j + 1's.",
+        "    run = np.uint64(0)",
+        "    for c in range(1, n + 1):",
+        "        count = tbeg[c]",
+        "        tbeg[c] = run",
+        "        run += count",
+        "    for i in range(n):",
+        "        for q in range(beg[i], end[i]):",
+        "            c = act[q] + 1",
+        "            t = tbeg[c]",
+        "            tk[t] = i",
+        "            if keep_q:",
+        "                tq[t] = q",
+        "            tbeg[c] = t + np.uint64(1)",
+        "    return 0",
         "",
     ]
     return "\n".join(lines)
 
 
+def gathers(terms: Sequence[Term], dim: int) -> bool:
+    """Whether a sweep of ``terms`` runs as a gather (:func:`sweep_source`): it has pair
+    terms, all of them mirrored, and every pair body can be written into the loop."""
+    pair = [t for t in terms if t.pair is not None]
+    return bool(pair) and all(
+        t.mirrored and specialise(t.pair, k, dim, set(), gather=True) is not None
+        for k, t in enumerate(pair))
+
+
+def row_accumulator(term: Term) -> bool:
+    """Whether, in a gather, ``term``'s accumulator is one row reused for every particle.
+
+    In a gather a particle's sums are complete once its own pairs are visited, so
+    its ``end`` functions run right away, and the accumulator of a term with
+    no ``begin`` (which would fill it for all particles first) needs no row
+    per particle: it is zeroed before each particle's pairs. The loops see an
+    (N, width) array whose rows share memory (stride 0).
+    """
+    return term.width > 0 and term.begin is None
+
+
 def sweep_source(phase: str, terms: Sequence[Term], fields: Sequence[str], dim: int,
                  periodic: Sequence[bool], backend: str, shape: object = None
                  ) -> tuple[str, dict[str, object]]:
-    """Source of ``sweep(L, kc, beg, end, act, Wc, Fc, DXc, *fields, prm0, acc0, ...)``.
+    """Source of ``sweep(L, kc, beg, end, act, Wc, Fc, DXc, tbeg, tq, tk, *fields, prm0,
+    acc0, ...)``.
 
     With a kernel ``shape`` the sweep recomputes W and F from the distance
     (``kc = (1/h, s_w, s_dw)``) instead of reading the geometry pass's ``Wc``, ``Fc``.
@@ -132,9 +189,20 @@ def sweep_source(phase: str, terms: Sequence[Term], fields: Sequence[str], dim: 
     come in the order of ``fields`` and are gathered into the named tuple
     ``P`` inside the loop (arrays cross into compiled code far faster than a
     tuple of them). Returns the source and the functions to inject.
+
+    A gather (:func:`gathers`; every pair body inlined) visits each pair from
+    both ends instead: particle ``i`` walks its pairs ``act[beg[i]:end[i]]``,
+    then the pairs ``tq[tbeg[i]:tbeg[i+1]]`` in which it is the second member
+    (partners ``tk``; the geometry module's ``transpose`` lists them), and makes only its own
+    sums. With no stores into other rows the compiler may vectorise the sums
+    across neighbours; the module allows it to reorder them (LLVM's
+    ``reassoc``), in an order fixed by the code, so runs repeat bit for bit.
     """
     inject: dict[str, object] = {}
-    lines = [codegen.header(f"{phase} phase: " + "; ".join(t.label for t in terms), backend),
+    gather = gathers(terms, dim)
+    what = ("gathered " if gather else "") + f"{phase} phase: "
+    lines = [codegen.header(what + "; ".join(t.label for t in terms), backend,
+                            codegen.GATHER_FASTMATH if gather else codegen.FASTMATH),
              "from collections import namedtuple",
              f"_Fields = namedtuple('Fields', {list(fields)!r})"]
     if shape is not None:
@@ -153,7 +221,7 @@ def sweep_source(phase: str, terms: Sequence[Term], fields: Sequence[str], dim: 
             own = field_reads(term.pair) or {"acc"}
             allowed = set() if reads is None else (set(fields) - reads) | (
                 set() if "acc" in own else {"acc"})
-            body = specialise(term.pair, k, dim, allowed)
+            body = specialise(term.pair, k, dim, allowed, gather=gather)
             if body is not None:
                 inlined[k] = body
                 inject[f"t{k}_pair_source"] = term.pair  # its module decides the cache key
@@ -170,24 +238,28 @@ def sweep_source(phase: str, terms: Sequence[Term], fields: Sequence[str], dim: 
     field_args = [f"f_{name}" for name in fields]
     term_args = [a for k in range(len(terms)) for a in (f"prm{k}", f"acc{k}")]
     lines += ["", "", "@_jit",
-              "def sweep(L, kc, beg, end, act, Wc, Fc, DXc, "
+              "def sweep(L, kc, beg, end, act, Wc, Fc, DXc, tbeg, tq, tk, "
               + ", ".join(field_args + term_args) + "):",
               "    P = _Fields(" + ", ".join(field_args) + ")",
               "    x = P.x",
               "    fluid = P.fluid",
               "    n = x.shape[0]"]
 
-    def per_particle(role: str) -> list[str]:
-        calls = []
+    def calls(role: str, ind: str) -> list[str]:
+        out = []
         for k, term in enumerate(terms):
             if getattr(term, role) is None:
                 continue
             call = f"t{k}_{role}(i, P, prm{k}, acc{k})"
             if term.targets == "fluid":
-                calls += ["        if fluid[i]:", f"            {call}"]
+                out += [f"{ind}if fluid[i]:", f"{ind}    {call}"]
             else:
-                calls.append(f"        {call}")
-        return ["    for i in range(n):", *calls] if calls else []
+                out.append(f"{ind}{call}")
+        return out
+
+    def per_particle(role: str) -> list[str]:
+        found = calls(role, " " * 8)
+        return ["    for i in range(n):", *found] if found else []
 
     lines += per_particle("begin")
     pair_terms = [k for k, t in enumerate(terms) if t.pair is not None]
@@ -207,25 +279,42 @@ def sweep_source(phase: str, terms: Sequence[Term], fields: Sequence[str], dim: 
         else:
             values = [f"{ind}W = Wc[q]", f"{ind}F = Fc[q]"]
         registers = [reg for body in inlined.values() for reg in body.registers]
+        body = []
+        for k in pair_terms:
+            if k in inlined:
+                body += [f"{ind}{line}" for line in inlined[k].lines]
+            else:
+                body.append(f"{ind}t{k}_pair(i, j, dx, r, W, F, P, prm{k}, acc{k})")
+        visit = [f"{ind}r = math.sqrt(r2)", *values, f"{ind}dx = {codegen.dx_tuple(dim)}",
+                 *body]
+        rows = [f"        for c in range({t.width}):\n            acc{k}[i, c] = 0.0"
+                for k, t in enumerate(terms) if gather and row_accumulator(t)]
+        pairs = ["        for q in range(beg[i], end[i]):",
+                 "            j = act[q]",
+                 *geometry, *visit]
+        if gather:
+            # The pairs (k, i), k < i, from i's end: the separation x_i - x_k is minus the
+            # stored one (exactly), W and F are the pair's.
+            back = ([f"{ind}d{k} = -DXc[{k}, q]" for k in range(dim)]
+                    + [geometry[-1]] if cache_separations(dim) else geometry)
+            need_q = cache_separations(dim) or shape is None
+            pairs += ["        for t in range(tbeg[i], tbeg[i + 1]):",
+                      *(["            q = tq[t]"] if need_q else []),
+                      "            j = tk[t]",
+                      *back, *visit]
         lines += [*prelude,
                   "    for i in range(n):",
                   *([] if cache_separations(dim) else codegen.row_lines(dim, "        ")),
+                  *rows,
                   *[f"        {name} = 0.0" for name, _ in registers],
-                  "        for q in range(beg[i], end[i]):",
-                  "            j = act[q]",
-                  *geometry,
-                  f"{ind}r = math.sqrt(r2)",
-                  *values,
-                  f"{ind}dx = {codegen.dx_tuple(dim)}"]
-        for k in pair_terms:
-            if k in inlined:
-                lines += [f"{ind}{line}" for line in inlined[k].lines]
-            else:
-                lines.append(f"{ind}t{k}_pair(i, j, dx, r, W, F, P, prm{k}, acc{k})")
+                  *pairs]
         lines += [f"        {target} += {name}" for name, target in registers]
-    lines += per_particle("end")
+    if gather:  # the particle's sums are complete: its ends run now (row_accumulator)
+        lines += calls("end", " " * 8)
+    else:
+        lines += per_particle("end")
     lines += ["    return 0", ""]
     return "\n".join(lines), inject
 
 
-__all__ = ["geometry_source", "kernel_source", "sweep_source"]
+__all__ = ["gathers", "geometry_source", "kernel_source", "row_accumulator", "sweep_source"]

@@ -157,6 +157,11 @@ class Model:
     _W: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros(0))
     _F: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros(0))
     _DX: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros((1, 1)))
+    #: For gather phases: the active pairs listed from their second member (loops.transpose).
+    _gather: bool = attrs.field(init=False, default=False)
+    _tbeg: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros(1, np.uint64))
+    _tq: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros(0, np.uint32))
+    _tk: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros(0, np.uint32))
     #: Kernel constants (1/h, σ/h^d, σ/h^(d+1)) for sweeps that recompute W and F.
     _kc: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros(3))
     _active: int = attrs.field(init=False, default=0)
@@ -207,6 +212,7 @@ class Model:
         self._load_geometry(engine)
         self.phases = {ph: self._build_phase(ph, ts, engine) for ph, ts in by_phase.items()
                        if ts}
+        self._gather = any(loops.gathers(ph.terms, d) for ph in self.phases.values())
 
     # ---- building ---------------------------------------------------------------------
     def _collect_terms(self) -> list[Term]:
@@ -281,15 +287,35 @@ class Model:
         self.fields["V"] = np.zeros(n)
         for name, spec in self._field_specs.items():
             self.fields[name] = np.zeros(_shape(spec, n, d))
-        self._accs = {}
-        for phase in self.phases.values():
-            for t in phase.terms:
-                if t.width > 0:
-                    self._accs[t] = np.zeros((n, t.width))
+        self._allocate_accs(n)
         # Unsigned indices: numba then emits no negative-index wraparound in the loops.
         self._beg = np.zeros(n, np.uint64)
         self._end = np.zeros(n, np.uint64)
+        self._tbeg = np.zeros(n + 1, np.uint64)
         self._n = n
+
+    def _allocate_accs(self, n: int) -> None:
+        """The terms' accumulators (one shared row for a gather's row accumulators)."""
+        d = self.kernel.dim
+        self._accs = {}
+        self._packed = None
+        for phase in self.phases.values():
+            phase.plan = None
+            for _, idx in phase.sweeps:
+                terms = [phase.terms[i] for i in idx]
+                gather = loops.gathers(terms, d)
+                for t in terms:
+                    if t.width == 0:
+                        continue
+                    if gather and loops.row_accumulator(t):
+                        # one row, seen as (n, width) with rows sharing it
+                        row = np.zeros((1, t.width))
+                        self._accs[t] = np.lib.stride_tricks.as_strided(
+                            row, (n, t.width), (0, row.itemsize))
+                    else:
+                        self._accs[t] = np.zeros((n, t.width))
+        self._gather = any(loops.gathers([ph.terms[i] for i in idx], d)
+                           for ph in self.phases.values() for _, idx in ph.sweeps)
 
     def _pack(self, state: Particles) -> tuple[np.ndarray, ...]:
         """The field arrays in the order the loops take them."""
@@ -399,7 +425,9 @@ class Model:
         if self._kernel_compiled:
             self._active = int(self._geometry_fn(
                 state.x, L, nb_.start, nb_.nbr, 1.0 / h, s_w, s_w / h, k.radius(h) ** 2,
-                self._beg, self._end, self._act, self._W, self._F, self._DX))
+                self._beg, self._end, self._act, self._W, self._F, self._DX, self._tbeg,
+                self._gather))
+            self._transpose(state.n)
             return
         r = np.empty(nb_.nbr.size)
         self._geo_mod.distances(state.x, L, nb_.start, nb_.nbr, r)
@@ -407,7 +435,21 @@ class Model:
         self._active = int(self._geo_mod.select(
             state.x, L, nb_.start, nb_.nbr, r, np.ascontiguousarray(W, dtype=float),
             np.ascontiguousarray(dWdr, dtype=float), k.radius(h), self._beg, self._end,
-            self._act, self._W, self._F, self._DX))
+            self._act, self._W, self._F, self._DX, self._tbeg, self._gather))
+        self._transpose(state.n)
+
+    def _transpose(self, n: int) -> None:
+        """The active pairs by their second member, for the gather phases (sized to the
+        active pairs, about three quarters of the candidates in 3-D)."""
+        if not self._gather:
+            return
+        if self._tk.size < self._active:
+            grow = int(self._active * 1.1) + 16
+            self._tk = np.empty(grow, np.uint32)
+            if self._store_kernel:  # a gather reads W and F (and the separation) by pair
+                self._tq = np.empty(grow, np.uint32)
+        self._geo_mod.transpose(n, self._beg, self._end, self._act, self._tbeg, self._tq,
+                                self._tk, self._store_kernel)
 
     def pair_view(self, state: Particles) -> PairView:
         """The active pairs of the latest geometry pass as numpy arrays."""
@@ -440,7 +482,7 @@ class Model:
             extra.append(self._prm(t, ctx))
             extra.append(self._accs.get(t, self._dummy))
         return (self.box.length, self._kc, self._beg, self._end, self._act, self._W, self._F,
-                self._DX, *P, *extra)
+                self._DX, self._tbeg, self._tq, self._tk, *P, *extra)
 
     def compile(self, state: Particles, t: float = 0.0) -> float:
         """Compile every loop for ``state``'s array types now; returns the seconds it took.
@@ -462,7 +504,7 @@ class Model:
                            else (np.zeros(state.n + 1, np.int64), np.zeros(0, np.int32)))
             sig = tuple(numba.typeof(a) for a in (
                 state.x, self.box.length, start_, nbr, 1.0, 1.0, 1.0, 1.0, self._beg,
-                self._end, self._act, self._W, self._F, self._DX))
+                self._end, self._act, self._W, self._F, self._DX, self._tbeg, self._gather))
             try:
                 self._geometry_fn.compile(sig)
             except _numba_error() as exc:
@@ -490,6 +532,11 @@ class Model:
                         fn.compile(sig)
                 except _numba_error() as exc:
                     self._split(phase, k, sig, exc)
+                    P = self._pack(state)  # the accumulators may have been replaced
+                    fn, idx = phase.sweeps[k]
+                    if hasattr(fn, "compile"):  # the reduced loop
+                        fn.compile(tuple(numba.typeof(a) for a in self._args(
+                            state, P, [phase.terms[i] for i in idx], ctx)))
                 k += 1
         return time.perf_counter() - start
 
@@ -500,7 +547,7 @@ class Model:
         failed: dict[int, str] = {}
         for pos, i in enumerate(idx):
             one = self._sweep_module(phase.name, [phase.terms[i]], "numba").sweep
-            base = 8 + len(self._field_names)
+            base = 11 + len(self._field_names)
             one_sig = (*sig[:base], *sig[base + 2 * pos: base + 2 * pos + 2])
             try:
                 one.compile(one_sig)
@@ -533,13 +580,8 @@ class Model:
         phase.sweeps[k:k + 1] = new
         phase.plan = None
         phase.fallbacks.extend((phase.terms[i], failed[i]) for i in bad)
-        if good:  # compile the reduced loop now
-            base = 8 + len(self._field_names)
-            red = list(sig[:base])
-            for i in good:
-                pos = idx.index(i)
-                red += sig[base + 2 * pos: base + 2 * pos + 2]
-            new[0][0].compile(tuple(red))
+        # The new sweeps may gather where the old one did not (or the reverse).
+        self._allocate_accs(self._n)
 
     # ---- evaluation ----------------------------------------------------------------------
     def _bind(self, phase: Phase, state: Particles, P: tuple[np.ndarray, ...],
@@ -549,9 +591,9 @@ class Model:
         # same tuple while none of the arrays is replaced).
         plan = phase.plan
         if (plan is not None and plan[0][0] is P and plan[0][1] is self._act
-                and plan[0][2] is self._DX):
+                and plan[0][2] is self._DX and plan[0][3] is self._tk):
             return plan
-        key = (P, self._act, self._DX)
+        key = (P, self._act, self._DX, self._tk)
         calls = [(fn, self._args(state, P, [phase.terms[i] for i in idx], ctx))
                  for fn, idx in phase.sweeps]
         accs = [self._accs[t] for t in phase.terms if t in self._accs]

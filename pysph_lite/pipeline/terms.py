@@ -20,7 +20,9 @@ that also runs as it is, uncompiled, on the ``"python"`` backend):
     a particle with itself, are never visited.
 ``end(i, P, prm, acc)``
     Once per target particle after the pair loop: turns ``acc[i, :]`` into
-    results (fields of ``P``).
+    results (fields of ``P``). It reads the sums of particle ``i`` only: in a
+    phase of mirrored terms (:attr:`Term.mirrored`) it runs as soon as
+    particle ``i``'s own pairs are done, before other particles' sums are.
 
 Arguments: ``P`` is a named tuple of per-particle arrays (the fields): the
 state ``x``, ``v``, ``m``, ``rho``, ``p``, ``fluid``; the volumes ``V = m/ρ``
@@ -109,6 +111,12 @@ def _function(inst: Any, attr: Any, value: Any) -> None:
             f"Term {inst.name!r}: {attr.name} must be a function or None, got {value!r}")
 
 
+def _flag(inst: Any, attr: Any, value: Any) -> None:
+    if not isinstance(value, bool):
+        raise ConfigurationError(
+            f"Term {inst.name!r}: {attr.name} must be True or False, got {value!r}")
+
+
 def _fields(value: Mapping[str, Any]) -> tuple[tuple[str, tuple[str | int, ...]], ...]:
     items = value.items() if isinstance(value, Mapping) else value
     return tuple(sorted((str(k), tuple(v)) for k, v in items))
@@ -175,6 +183,14 @@ class Term:
         Optional ``prepare(ctx, fields) -> None``, plain Python, called at
         every evaluation before the phase runs (e.g. to fill a field with a
         numpy expression).
+    mirrored:
+        True if ``pair`` adds to particle ``j`` exactly what it would add to ``i``
+        with ``i`` and ``j`` exchanged and ``dx`` negated (true of every pair
+        sum that is written once for both ends, e.g. ``+= V_j w s`` into ``i``
+        and ``+= V_i w (-s)`` into ``j``). The pipeline may then run the phase
+        as a *gather*: each particle visits all its neighbours and keeps only
+        its own sums, which the compiler vectorises (see :doc:`/pipeline`).
+        A phase is gathered only if all its pair terms are mirrored.
     owner:
         The component the term belongs to (named in messages).
     """
@@ -191,6 +207,7 @@ class Term:
     targets: str = attrs.field(default="fluid", validator=_targets)
     requires: tuple[Term, ...] = attrs.field(default=(), converter=tuple)
     prepare: Callable[..., None] | None = attrs.field(default=None, validator=_function)
+    mirrored: bool = attrs.field(default=False, validator=_flag)
     owner: Any = attrs.field(default=None, eq=False, repr=False)
 
     def __attrs_post_init__(self) -> None:

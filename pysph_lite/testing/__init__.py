@@ -37,6 +37,7 @@ from .density import DENSITY_CHECKS, check_density_scheme
 from .eos import EOS_CHECKS, check_eos
 from .integrators import INTEGRATOR_CHECKS, OscillatorSystem, check_integrator
 from .kernels import KERNEL_CHECKS, check_kernel
+from .terms import check_mirrored
 
 #: The check function of each registry group that has one.
 CHECKS: dict[str, Callable[..., list[str]]] = {
@@ -65,5 +66,6 @@ __all__ = [
     "INTEGRATOR_CHECKS", "KERNEL_CHECKS", "Channel", "ConformanceError", "OscillatorSystem",
     "build_evaluation", "build_pairs", "channel", "check_boundary", "check_case", "check_component",
     "check_correction", "check_density_scheme", "check_eos", "check_integrator", "check_kernel",
+    "check_mirrored",
     "set_default_examples", "strategies",
 ]
