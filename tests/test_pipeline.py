@@ -304,10 +304,13 @@ def test_mirrored_terms_gather_what_the_pair_sweep_sums(group, name):
 
 
 def test_a_gather_lists_each_pair_from_both_ends():
-    # The default preset's density phase (the quadratic fit) is a gather: its loop makes no
-    # store into another particle's row, and its list of pairs by second member is the
-    # transpose of the half list.
-    sim = PoiseuilleCase(ny=12, nx=11).build()
+    # In 3-D the default preset's density phase (the quadratic fit, 58 sums per pair) is a
+    # gather: its loop makes no store into another particle's row, and its list of pairs by
+    # second member is the transpose of the half list. In 2-D (22 sums) it is not.
+    from pysph_lite.pipeline import loops
+
+    assert not loops.gathers(PoiseuilleCase(ny=12, nx=11).build().model.phases["density"].terms, 2)
+    sim = PoiseuilleCase(ny=12, nx=11, nz=11, dim=3).build()
     sim.step(sim.stability_limits()["dt"])
     model = sim.model
     fn = model.phases["density"].sweeps[0][0]
@@ -322,9 +325,14 @@ def test_a_gather_lists_each_pair_from_both_ends():
     order = np.lexsort((first, second))  # by second member, then by first
     tbeg = model._tbeg.astype(np.int64)
     assert np.array_equal(np.diff(tbeg), np.bincount(second, minlength=n))
-    total = tbeg[-1]
-    assert np.array_equal(model._tk[:total], first[order])
-    assert np.array_equal(model._tq[:total], q[order])
+    assert np.array_equal(model._tk[:tbeg[-1]], first[order])
+    # with the pair indices too (as in 1-D and 2-D, where the sweeps read stored geometry)
+    counts = np.zeros(n + 1, np.uint64)
+    counts[1:] = np.bincount(second, minlength=n)
+    tq, tk = np.zeros(q.size, np.uint32), np.zeros(q.size, np.uint32)
+    model._geo_mod.transpose(n, model._beg, model._end, model._act, counts, tq, tk, True)
+    assert np.array_equal(counts, model._tbeg)
+    assert np.array_equal(tq, q[order]) and np.array_equal(tk, first[order])
     # the fit's accumulator is one row seen by every particle (stride 0)
     fit = next(t for t in model.phases["density"].terms if t.name == "quadratic velocity fit")
     assert model._accs[fit].strides[0] == 0

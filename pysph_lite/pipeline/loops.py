@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 from . import codegen
 from .inlining import field_reads, specialise
-from .terms import Term
+from .terms import CORE_FIELDS, Term
 
 
 def kernel_source(backend: str) -> str:
@@ -154,13 +154,29 @@ def geometry_source(dim: int, periodic: Sequence[bool], backend: str,
     return "\n".join(lines)
 
 
-def gathers(terms: Sequence[Term], dim: int) -> bool:
-    """Whether a sweep of ``terms`` runs as a gather (:func:`sweep_source`): it has pair
-    terms, all of them mirrored, and every pair body can be written into the loop."""
+#: Row sums per visit from which a gather pays (``policy=None`` in :func:`gathers`).
+#: Measured on the quadratic fit: with 58 (3-D) its phase runs 1.9 times as fast
+#: as visited once; with 22 (2-D) the gather is 12 % faster, which listing the
+#: pairs from their second member takes back.
+GATHER_MIN_SUMS = 32
+
+
+def gathers(terms: Sequence[Term], dim: int, policy: bool | None = None) -> bool:
+    """Whether a sweep of ``terms`` runs as a gather (:func:`sweep_source`).
+
+    It must have pair terms, all of them mirrored, with bodies that can be
+    written into the loop. ``policy`` None: then only if they make at least
+    :data:`GATHER_MIN_SUMS` row sums per visit between them; True: always;
+    False: never.
+    """
     pair = [t for t in terms if t.pair is not None]
-    return bool(pair) and all(
-        t.mirrored and specialise(t.pair, k, dim, set(), gather=True) is not None
-        for k, t in enumerate(pair))
+    if policy is False or not pair or not all(t.mirrored for t in pair):
+        return False
+    names = {"acc", *CORE_FIELDS, *(name for t in terms for name, _ in t.fields)}
+    bodies = [specialise(t.pair, k, dim, names, gather=True) for k, t in enumerate(pair)]
+    if any(b is None for b in bodies):
+        return False
+    return policy is True or sum(len(b.registers) for b in bodies if b) >= GATHER_MIN_SUMS
 
 
 def row_accumulator(term: Term) -> bool:
@@ -176,8 +192,8 @@ def row_accumulator(term: Term) -> bool:
 
 
 def sweep_source(phase: str, terms: Sequence[Term], fields: Sequence[str], dim: int,
-                 periodic: Sequence[bool], backend: str, shape: object = None
-                 ) -> tuple[str, dict[str, object]]:
+                 periodic: Sequence[bool], backend: str, shape: object = None,
+                 gather: bool | None = None) -> tuple[str, dict[str, object]]:
     """Source of ``sweep(L, kc, beg, end, act, Wc, Fc, DXc, tbeg, tq, tk, *fields, prm0,
     acc0, ...)``.
 
@@ -190,7 +206,7 @@ def sweep_source(phase: str, terms: Sequence[Term], fields: Sequence[str], dim: 
     ``P`` inside the loop (arrays cross into compiled code far faster than a
     tuple of them). Returns the source and the functions to inject.
 
-    A gather (:func:`gathers`; every pair body inlined) visits each pair from
+    A gather (:func:`gathers` with policy ``gather``) visits each pair from
     both ends instead: particle ``i`` walks its pairs ``act[beg[i]:end[i]]``,
     then the pairs ``tq[tbeg[i]:tbeg[i+1]]`` in which it is the second member
     (partners ``tk``; the geometry module's ``transpose`` lists them), and makes only its own
@@ -199,7 +215,7 @@ def sweep_source(phase: str, terms: Sequence[Term], fields: Sequence[str], dim: 
     ``reassoc``), in an order fixed by the code, so runs repeat bit for bit.
     """
     inject: dict[str, object] = {}
-    gather = gathers(terms, dim)
+    gather = gathers(terms, dim, gather)
     what = ("gathered " if gather else "") + f"{phase} phase: "
     lines = [codegen.header(what + "; ".join(t.label for t in terms), backend,
                             codegen.GATHER_FASTMATH if gather else codegen.FASTMATH),
@@ -317,4 +333,5 @@ def sweep_source(phase: str, terms: Sequence[Term], fields: Sequence[str], dim: 
     return "\n".join(lines), inject
 
 
-__all__ = ["gathers", "geometry_source", "kernel_source", "row_accumulator", "sweep_source"]
+__all__ = ["GATHER_MIN_SUMS", "gathers", "geometry_source", "kernel_source", "row_accumulator",
+           "sweep_source"]

@@ -137,6 +137,9 @@ class Model:
     #: The terms to run instead of the components' (and the pressure term): for probing
     #: a component on its own (:func:`pysph_lite.pipeline.probe.run_terms`).
     terms: tuple[Term, ...] | None = None
+    #: Which phases of mirrored terms run as gathers: None where it pays, True all,
+    #: False none (:func:`pysph_lite.pipeline.loops.gathers`).
+    gather: bool | None = None
 
     neighbours: CellList = attrs.field(init=False)
     setup: Setup = attrs.field(init=False)
@@ -179,6 +182,9 @@ class Model:
     exchange: Any = attrs.field(init=False, default=None)
 
     def __attrs_post_init__(self) -> None:
+        if self.gather not in (None, True, False):
+            raise ConfigurationError(
+                f"gather must be None, True or False, got {self.gather!r}")
         if self.backend not in BACKENDS:
             hint = (" ('numpy' is gone: the physics has one implementation; 'python' runs it "
                     "uncompiled)") if self.backend == "numpy" else ""
@@ -212,7 +218,8 @@ class Model:
         self._load_geometry(engine)
         self.phases = {ph: self._build_phase(ph, ts, engine) for ph, ts in by_phase.items()
                        if ts}
-        self._gather = any(loops.gathers(ph.terms, d) for ph in self.phases.values())
+        self._gather = any(loops.gathers(ph.terms, d, self.gather)
+                           for ph in self.phases.values())
 
     # ---- building ---------------------------------------------------------------------
     def _collect_terms(self) -> list[Term]:
@@ -269,7 +276,7 @@ class Model:
     def _sweep_module(self, name: str, terms: Sequence[Term], engine: str) -> Any:
         shape = None if self._store_kernel else self.kernel.compiled_shape()
         src, inject = loops.sweep_source(name, terms, self._field_names, self.kernel.dim,
-                                         self._periodic(), engine, shape)
+                                         self._periodic(), engine, shape, self.gather)
         return codegen.load(src, inject, tag=name)
 
     def _fallback(self, label: str, reason: str) -> None:
@@ -303,7 +310,7 @@ class Model:
             phase.plan = None
             for _, idx in phase.sweeps:
                 terms = [phase.terms[i] for i in idx]
-                gather = loops.gathers(terms, d)
+                gather = loops.gathers(terms, d, self.gather)
                 for t in terms:
                     if t.width == 0:
                         continue
@@ -314,7 +321,7 @@ class Model:
                             row, (n, t.width), (0, row.itemsize))
                     else:
                         self._accs[t] = np.zeros((n, t.width))
-        self._gather = any(loops.gathers([ph.terms[i] for i in idx], d)
+        self._gather = any(loops.gathers([ph.terms[i] for i in idx], d, self.gather)
                            for ph in self.phases.values() for _, idx in ph.sweeps)
 
     def _pack(self, state: Particles) -> tuple[np.ndarray, ...]:

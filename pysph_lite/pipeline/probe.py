@@ -16,7 +16,8 @@ from .terms import Term
 
 def run_terms(ctx: Evaluation, terms: Sequence[Term], *, integrated: bool = False,
               backend: str = "auto", fields: dict[str, np.ndarray] | None = None,
-              v: np.ndarray | None = None) -> dict[str, np.ndarray]:
+              v: np.ndarray | None = None, gather: bool | None = None
+              ) -> dict[str, np.ndarray]:
     """Run ``terms`` (with what they require) for the particles of ``ctx``; return the fields.
 
     The particles are copied first (with velocities ``v`` if given), so
@@ -26,14 +27,16 @@ def run_terms(ctx: Evaluation, terms: Sequence[Term], *, integrated: bool = Fals
     every field by name (``a``, ``drho``, ``u``, the terms' own fields) and the
     state after the evaluation (``rho``, ``p``, ``v``). ``fields`` gives
     initial values of declared fields (a shift velocity to differentiate along,
-    say).
+    say). ``gather`` is the model's policy for phases of mirrored terms
+    (:func:`pysph_lite.pipeline.loops.gathers`).
     """
     p = ctx.particles.copy()
     if v is not None:
         p.v[...] = v
     model = Model(kernel=ctx.kernel, h=ctx.h, eos=ctx.eos, density=_Integrated(integrated),
                   viscosity=None, boundaries=(), body_force=np.zeros(p.dim), xsph=0.0,
-                  shifting=None, box=ctx.box, skin=0.0, backend=backend, terms=tuple(terms))
+                  shifting=None, box=ctx.box, skin=0.0, backend=backend, terms=tuple(terms),
+                  gather=gather)
     model.compile(p, ctx.t)
     for name, value in (fields or {}).items():
         model.fields[name][...] = value

@@ -49,12 +49,6 @@ def mirrored_terms(terms: Any) -> list[Term]:
     return out
 
 
-def unmirrored(term: Term) -> Term:
-    """``term`` (and what it requires) declared not mirrored: run over each pair once."""
-    return attrs.evolve(term, mirrored=False,
-                        requires=tuple(unmirrored(r) for r in term.requires))
-
-
 def _compare(label: str, term: Term, ps: ParticleSet, kernel: Any, seed: int) -> None:
     p = ps.particles
     rng = np.random.default_rng(seed)
@@ -63,8 +57,8 @@ def _compare(label: str, term: Term, ps: ParticleSet, kernel: Any, seed: int) ->
     p.fluid[:] = rng.uniform(size=p.n) > 0.2
     h = REACH[p.dim] * ps.spacing / kernel.support
     ctx = build_evaluation(p, kernel, h, LinearEOS(c=1.0, rho0=1000.0), box=ps.box)
-    gathered = run_terms(ctx, [term])
-    paired = run_terms(ctx, [unmirrored(term)])
+    gathered = run_terms(ctx, [term], gather=True)
+    paired = run_terms(ctx, [term], gather=False)
     for name, value in gathered.items():
         ref = paired[name]
         scale = float(np.max(np.abs(ref))) if ref.size else 0.0
@@ -111,4 +105,4 @@ def check_mirrored(component: Any, *, dims: tuple[int, ...] = (1, 2, 3),
     return done
 
 
-__all__ = ["TOLERANCE", "check_mirrored", "mirrored_terms", "unmirrored"]
+__all__ = ["TOLERANCE", "check_mirrored", "mirrored_terms"]
