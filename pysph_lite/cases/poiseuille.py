@@ -107,11 +107,15 @@ class PoiseuilleCase(ChannelCase):
     def validation(cls) -> tuple[ValidationRun, ...]:
         accept = ("the acceptance bar at the paper's resolution, L2 <= 0.1 % and L∞ <= 0.3 % "
                   "of v0 at every report time (the default preset reaches 0.025 % / 0.037 %)")
+        accept3d = ("the same bar for the channel in 3-D (plates y = 0 and y = l, periodic in x "
+                    "and z, 8 layers along z) at the three transient report times")
         return (
             ValidationRun("default", 0.045, "l2", 1e-3, accept, quick=True),
             ValidationRun("default", 0.045, "linf", 3e-3, accept, quick=True),
             ValidationRun("default", 1.0, "l2", 1e-3, accept),
             ValidationRun("default", 1.0, "linf", 3e-3, accept),
+            ValidationRun("default", 0.1125, "l2", 1e-3, accept3d, params={"dim": 3}),
+            ValidationRun("default", 0.1125, "linf", 3e-3, accept3d, params={"dim": 3}),
             ValidationRun("seed-walls-fixed", 1.0, "l2", 1e-2,
                           "the paper's own equations made accurate: 1 % of v0, fifty times "
                           "below the literal reading's 49 % (it reaches 0.24 %)"),
