@@ -220,7 +220,8 @@ def sweep_source(phase: str, terms: Sequence[Term], fields: Sequence[str], dim: 
     lines = [codegen.header(what + "; ".join(t.label for t in terms), backend,
                             codegen.GATHER_FASTMATH if gather else codegen.FASTMATH),
              "from collections import namedtuple",
-             f"_Fields = namedtuple('Fields', {list(fields)!r})"]
+             f"_Fields = namedtuple('Fields', {list(fields)!r})",
+             f"GATHER = {gather}  # the sweep visits each pair from both ends"]
     if shape is not None:
         inject["shape"] = shape
         lines.append('_shape = _inner(_inject["shape"])')

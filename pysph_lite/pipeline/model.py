@@ -218,8 +218,7 @@ class Model:
         self._load_geometry(engine)
         self.phases = {ph: self._build_phase(ph, ts, engine) for ph, ts in by_phase.items()
                        if ts}
-        self._gather = any(loops.gathers(ph.terms, d, self.gather)
-                           for ph in self.phases.values())
+        self._gather = any(_gathered(fn) for ph in self.phases.values() for fn, _ in ph.sweeps)
 
     # ---- building ---------------------------------------------------------------------
     def _collect_terms(self) -> list[Term]:
@@ -303,26 +302,22 @@ class Model:
 
     def _allocate_accs(self, n: int) -> None:
         """The terms' accumulators (one shared row for a gather's row accumulators)."""
-        d = self.kernel.dim
         self._accs = {}
         self._packed = None
         for phase in self.phases.values():
             phase.plan = None
-            for _, idx in phase.sweeps:
-                terms = [phase.terms[i] for i in idx]
-                gather = loops.gathers(terms, d, self.gather)
-                for t in terms:
+            for fn, idx in phase.sweeps:
+                for t in (phase.terms[i] for i in idx):
                     if t.width == 0:
                         continue
-                    if gather and loops.row_accumulator(t):
+                    if _gathered(fn) and loops.row_accumulator(t):
                         # one row, seen as (n, width) with rows sharing it
                         row = np.zeros((1, t.width))
                         self._accs[t] = np.lib.stride_tricks.as_strided(
                             row, (n, t.width), (0, row.itemsize))
                     else:
                         self._accs[t] = np.zeros((n, t.width))
-        self._gather = any(loops.gathers([ph.terms[i] for i in idx], d, self.gather)
-                           for ph in self.phases.values() for _, idx in ph.sweeps)
+        self._gather = any(_gathered(fn) for ph in self.phases.values() for fn, _ in ph.sweeps)
 
     def _pack(self, state: Particles) -> tuple[np.ndarray, ...]:
         """The field arrays in the order the loops take them."""
@@ -768,6 +763,11 @@ class Model:
         if self.backend == "python":
             return "python"
         return "numba" if not self.fallbacks else "mixed"
+
+
+def _gathered(sweep: Any) -> bool:
+    """Whether a generated sweep is a gather (its module says so)."""
+    return bool(getattr(sweep, "py_func", sweep).__globals__["GATHER"])
 
 
 def _no_shape(q: float) -> tuple[float, float]:  # pragma: no cover - never called
