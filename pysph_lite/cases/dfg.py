@@ -423,16 +423,17 @@ class DFGCylinderCase(LatticeCase):
 
         p = sim.particles
         fl = np.flatnonzero(p.fluid)
-        fv = fit_at(P, p.x[fl], p.v[fl], kernel=sim.kernel, h=sim.h,
-                    radius=sim.kernel.radius(sim.h))
-        fp = fit_at(P, p.x[fl], p.p[fl], kernel=sim.kernel, h=sim.h,
-                    radius=sim.kernel.radius(sim.h))
-        if not (fv.ok.all() and fp.ok.all()):
+        # one fit for u and p: the same points, sources and weights
+        fit = fit_at(P, p.x[fl], np.column_stack([p.v[fl], p.p[fl]]), kernel=sim.kernel,
+                     h=sim.h, radius=sim.kernel.radius(sim.h))
+        if not fit.ok.all():
             raise ConfigurationError("dfg: the momentum balance's fit failed on its box")
-        u, G = fv.value, fv.gradient                  # G[m, a, c] = ∂u_c/∂x_a
+        d = p.dim
+        u, G = fit.value[:, :d], fit.gradient[:, :, :d]  # G[m, a, c] = ∂u_c/∂x_a
+        pressure = fit.value[:, d]
         mu = NU * RHO
         strain = G + np.transpose(G, (0, 2, 1))      # symmetric: ∂u_c/∂x_a + ∂u_a/∂x_c
-        traction = -fp.value[:, 0][:, None] * N + mu * np.einsum("mac,ma->mc", strain, N)
+        traction = -pressure[:, None] * N + mu * np.einsum("mac,ma->mc", strain, N)
         flux = RHO * u * np.einsum("ma,ma->m", u, N)[:, None]
         return ((traction - flux) * Wq[:, None]).sum(axis=0)
 
@@ -504,9 +505,9 @@ class DFGCylinderCase(LatticeCase):
             # scale pattern that the traction fit picks up, docs/open_boundaries.md)
             bal = self.series(records, forces, body="cylinder_balance")
             if bal["t"].size == t.size:
+                out.update(cd_surface=float(np.mean(s["cd"][win])),
+                           cl_surface=float(np.mean(s["cl"][win])))
                 s["cd"], s["cl"] = bal["cd"], bal["cl"]
-                out.update(cd_surface=float(np.mean(self.series(records, forces)["cd"][win])),
-                           cl_surface=float(np.mean(self.series(records, forces)["cl"][win])))
             cd, cl, dp = (float(np.mean(s[k][win])) for k in ("cd", "cl", "dp"))
             out.update(cd=cd, cl=cl, dp=dp,
                        cd_range=float(np.ptp(s["cd"][win])),

@@ -39,11 +39,11 @@ def diffusion_pair(i, j, dx, r, W, F, P, prm, acc):
     # density without moving mass, so the particles' volumes would stop adding up to the
     # domain's (an inlet's buffer at a lower density drained the fluid next to it, which
     # packed closer at the same pressure).
-    if not (P.fluid[i] and P.fluid[j]):
-        return
-    s = -2.0 * prm[0] * F * (P.rho[j] - P.rho[i])
-    P.drho[i] += s * P.V[j]
-    P.drho[j] -= s * P.V[i]
+    # (a condition, not an early return: the pipeline then writes the body into its loop)
+    if P.fluid[i] and P.fluid[j]:
+        s = -2.0 * prm[0] * F * (P.rho[j] - P.rho[i])
+        P.drho[i] += s * P.V[j]
+        P.drho[j] -= s * P.V[i]
 
 
 def diffusion_term(setup: Setup, delta: float) -> Term:
