@@ -264,10 +264,8 @@ class _DropRowJ(ast.NodeTransformer):
         if _row_j_store(node):
             return None
         node = self.generic_visit(node)
-        for field in ("body", "orelse"):
-            block = getattr(node, field, None)
-            if isinstance(block, list) and field == "body" and not block:
-                setattr(node, field, [ast.Pass()])
+        if isinstance(getattr(node, "body", None), list) and not node.body:
+            node.body = [ast.Pass()]  # an `if` or loop whose body held only such stores
         return node
 
 
