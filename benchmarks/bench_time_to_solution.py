@@ -75,7 +75,7 @@ def run_pysph_lite(tmp: Path, env: dict[str, str], extra: list[str]) -> dict:
     if proc.returncode != 0:
         raise SystemExit(f"pysph-lite failed:\n{proc.stderr[-3000:]}")
     summary = json.loads((out / "summary.json").read_text())
-    compiled = re.search(r"compiling took ([0-9.]+) s", proc.stdout)
+    compiled = re.search(r"compiling the loops took ([0-9.]+) s", proc.stdout)
     return {"process_s": wall, "cpu_s": cpu, "steps": summary["steps"],
             "n_fluid": summary["n_fluid"],
             "backend": summary.get("backend"), "run_s": summary["wall_time_s"],

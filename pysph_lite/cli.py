@@ -137,8 +137,10 @@ def _report(summary: dict[str, Any], out: str, plot: bool) -> None:
     from .pipeline.compiling import watch
 
     if watch().seconds > 0.5:
-        print(f"(compiling took {watch().seconds:.1f} s of this run, once: later runs load the "
-              "compiled loops from the cache)")
+        # The process's total: most of it before the run's clock starts (when the simulation
+        # is built), so it can exceed the run's wall time above.
+        print(f"(compiling the loops took {watch().seconds:.1f} s of this process, once: later "
+              "runs load them from the cache)")
     print(f"errors relative to the velocity scale:\n{error_table(summary)}")
     png = Path(out) / f"{summary['case']}.png"
     figure = f", {png}" if plot and png.exists() else ""
