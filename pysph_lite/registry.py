@@ -129,10 +129,17 @@ class Problem:
 
 def _distribution_name(ep: md.EntryPoint) -> str:
     dist = getattr(ep, "dist", None)
-    name = getattr(dist, "name", None) if dist is not None else None
-    if not name and dist is not None:
-        name = dist.metadata["Name"]
-    return (name or "<unknown>").replace("_", "-").lower()
+    if dist is None:
+        return "<unknown>"
+    # Reading a distribution's name parses its METADATA file; the entry points of one
+    # distribution share one object, so the name is read once per distribution.
+    known = _dist_names.get(id(dist))
+    if known is not None and known[0] is dist:
+        return known[1]
+    name = getattr(dist, "name", None) or dist.metadata["Name"]
+    name = (name or "<unknown>").replace("_", "-").lower()
+    _dist_names[id(dist)] = (dist, name)
+    return name
 
 
 def _default_entry_points(group: str) -> Iterable[md.EntryPoint]:
@@ -148,6 +155,7 @@ _cache: dict[str, dict[str, Entry]] = {}
 _shadowed: dict[str, dict[str, Entry]] = {}
 _problems: dict[str, list[Problem]] = {}
 _distributions: dict[str, str] = {}
+_dist_names: dict[int, tuple[Any, str]] = {}
 _installed: list[md.EntryPoints] = []
 
 
@@ -157,6 +165,7 @@ def refresh() -> None:
     _shadowed.clear()
     _problems.clear()
     _distributions.clear()
+    _dist_names.clear()
     _installed.clear()
 
 
