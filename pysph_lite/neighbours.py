@@ -11,7 +11,8 @@ from outside the candidate radius), so for the slow flows this package
 targets it is rebuilt rarely.
 
 :class:`CrossSearch` pairs two point sets (wall points with fluid
-particles) through :class:`scipy.spatial.cKDTree`.
+particles) through the same cells: each query point meets the sources of its
+own and the adjacent cells.
 """
 from __future__ import annotations
 
@@ -105,6 +106,88 @@ def half_list(x, lo, size, ncell, periodic, box_lo, box_len, radius, group, halo
     """
     n, d = x.shape
     skip_halo = halo.shape[0] > 0
+    coords, stride, count, order = _bin(x, lo, size, ncell, periodic, box_lo, box_len)
+    r2max = radius * radius
+    near = np.empty((d, 3), dtype=np.int64)  # distinct neighbouring cell coordinates per axis
+    nnear = np.empty(d, dtype=np.int64)
+    idx = np.empty(d, dtype=np.int64)
+    deg = np.zeros(n, dtype=np.int64)
+    start = np.zeros(n + 1, dtype=np.int64)
+    nbr = np.empty(0, dtype=np.int32)
+    pos = np.empty(0, dtype=np.int64)
+    for sweep in range(2):  # count the partners, then fill
+        if sweep == 1:
+            for i in range(n):
+                start[i + 1] = start[i] + deg[i]
+            nbr = np.empty(start[n], dtype=np.int32)
+            pos = start[:-1].copy()
+        for i in range(n):
+            _near_cells(coords, i, ncell, periodic, near, nnear, idx)
+            while True:
+                cell = _cell_at(near, idx, stride)
+                for q in range(count[cell], count[cell + 1]):
+                    j = order[q]
+                    if j <= i or (group[i] >= 0 and group[i] == group[j]):
+                        continue
+                    if skip_halo and halo[i] and halo[j]:
+                        continue
+                    if _separation2(x, i, j, box_len) < r2max:
+                        if sweep == 0:
+                            deg[i] += 1
+                        else:
+                            nbr[pos[i]] = j
+                            pos[i] += 1
+                if not _next_cell(idx, nnear):
+                    break
+    _sort_rows(start, nbr)
+    return start, nbr
+
+
+@_jit
+def cross_list(q, s, lo, size, ncell, periodic, box_lo, box_len, radius):
+    """Pairs ``(a, b)`` of query ``q[a]`` and source ``s[b]`` with ``|q[a] - s[b]| < radius``
+    (nearest periodic image), sorted by ``a`` then ``b``; one grid (``lo``, ``size``,
+    ``ncell``) holds both sets."""
+    nq, d = q.shape
+    _, stride, count, order = _bin(s, lo, size, ncell, periodic, box_lo, box_len)
+    q_coords = np.empty((nq, d), dtype=np.int64)
+    _cell_coords(q, lo, size, ncell, periodic, box_lo, box_len, q_coords)
+    r2max = radius * radius
+    near = np.empty((d, 3), dtype=np.int64)
+    nnear = np.empty(d, dtype=np.int64)
+    idx = np.empty(d, dtype=np.int64)
+    start = np.zeros(nq + 1, dtype=np.int64)
+    src = np.empty(0, dtype=np.int64)
+    for sweep in range(2):  # count the partners, then fill
+        if sweep == 1:
+            src = np.empty(start[nq], dtype=np.int64)
+        for a in range(nq):
+            _near_cells(q_coords, a, ncell, periodic, near, nnear, idx)
+            m = start[a]
+            while True:
+                cell = _cell_at(near, idx, stride)
+                for t in range(count[cell], count[cell + 1]):
+                    b = order[t]
+                    if _image_distance2(q, a, s, b, box_len) < r2max:
+                        if sweep == 1:
+                            src[m] = b
+                        m += 1
+                if not _next_cell(idx, nnear):
+                    break
+            if sweep == 0:
+                start[a + 1] = m
+    _sort_rows(start, src)
+    qry = np.empty(start[nq], dtype=np.int64)
+    for a in range(nq):
+        qry[start[a]:start[a + 1]] = a
+    return qry, src
+
+
+@_jit
+def _bin(x, lo, size, ncell, periodic, box_lo, box_len):
+    """Cell coordinates of ``x``, the cells' strides, and the points by cell: those of cell
+    ``c`` are ``order[count[c]:count[c + 1]]``, ascending."""
+    n, d = x.shape
     coords = np.empty((n, d), dtype=np.int64)
     _cell_coords(x, lo, size, ncell, periodic, box_lo, box_len, coords)
     stride = np.ones(d, dtype=np.int64)
@@ -127,73 +210,66 @@ def half_list(x, lo, size, ncell, periodic, box_lo, box_len, radius, group, halo
         c = cell_of[i]
         order[fill[c]] = i
         fill[c] += 1
-    r2max = radius * radius
-    near = np.empty((d, 3), dtype=np.int64)  # distinct neighbouring cell coordinates per axis
-    nnear = np.empty(d, dtype=np.int64)
-    idx = np.empty(d, dtype=np.int64)
-    deg = np.zeros(n, dtype=np.int64)
-    start = np.zeros(n + 1, dtype=np.int64)
-    nbr = np.empty(0, dtype=np.int32)
-    pos = np.empty(0, dtype=np.int64)
-    for sweep in range(2):  # count the partners, then fill
-        if sweep == 1:
-            for i in range(n):
-                start[i + 1] = start[i] + deg[i]
-            nbr = np.empty(start[n], dtype=np.int32)
-            pos = start[:-1].copy()
-        for i in range(n):
-            for k in range(d):
-                m = 0
-                for o in range(-1, 2):
-                    c = coords[i, k] + o
-                    if periodic[k]:
-                        c %= ncell[k]
-                    elif c < 0 or c >= ncell[k]:
-                        continue
-                    seen = False
-                    for t in range(m):
-                        if near[k, t] == c:
-                            seen = True
-                    if not seen:
-                        near[k, m] = c
-                        m += 1
-                nnear[k] = m
-                idx[k] = 0
-            while True:
-                cell = 0
-                for k in range(d):
-                    cell += near[k, idx[k]] * stride[k]
-                for q in range(count[cell], count[cell + 1]):
-                    j = order[q]
-                    if j <= i or (group[i] >= 0 and group[i] == group[j]):
-                        continue
-                    if skip_halo and halo[i] and halo[j]:
-                        continue
-                    if _separation2(x, i, j, box_len) < r2max:
-                        if sweep == 0:
-                            deg[i] += 1
-                        else:
-                            nbr[pos[i]] = j
-                            pos[i] += 1
-                k = d - 1
-                while k >= 0:
-                    idx[k] += 1
-                    if idx[k] < nnear[k]:
-                        break
-                    idx[k] = 0
-                    k -= 1
-                if k < 0:
-                    break
-    for i in range(n):
+    return coords, stride, count, order
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _near_cells(coords, i, ncell, periodic, near, nnear, idx):
+    """The distinct cell coordinates next to point ``i``'s along each axis (``near[k, :nnear[k]]``;
+    fewer than three across a short periodic axis); ``idx`` reset to the first combination."""
+    for k in range(coords.shape[1]):
+        m = 0
+        for o in range(-1, 2):
+            c = coords[i, k] + o
+            if periodic[k]:
+                c %= ncell[k]
+            elif c < 0 or c >= ncell[k]:
+                continue
+            seen = False
+            for t in range(m):
+                if near[k, t] == c:
+                    seen = True
+            if not seen:
+                near[k, m] = c
+                m += 1
+        nnear[k] = m
+        idx[k] = 0
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _cell_at(near, idx, stride):
+    """The flat index of the neighbouring cell combination ``idx``."""
+    cell = 0
+    for k in range(idx.shape[0]):
+        cell += near[k, idx[k]] * stride[k]
+    return cell
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _next_cell(idx, nnear):
+    """Advance ``idx`` to the next combination of neighbouring cells; False after the last."""
+    k = idx.shape[0] - 1
+    while k >= 0:
+        idx[k] += 1
+        if idx[k] < nnear[k]:
+            return True
+        idx[k] = 0
+        k -= 1
+    return False
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _sort_rows(start, col):
+    """Sort each CSR row ``col[start[i]:start[i + 1]]`` in place (insertion sort: short rows)."""
+    for i in range(start.shape[0] - 1):
         a, b = start[i], start[i + 1]
-        for p in range(a + 1, b):  # insertion sort of a short row
-            v = nbr[p]
+        for p in range(a + 1, b):
+            v = col[p]
             q = p - 1
-            while q >= a and nbr[q] > v:
-                nbr[q + 1] = nbr[q]
+            while q >= a and col[q] > v:
+                col[q + 1] = col[q]
                 q -= 1
-            nbr[q + 1] = v
-    return start, nbr
+            col[q + 1] = v
 
 
 @_jit
@@ -242,6 +318,35 @@ def max_displacement2_indexed(x, index, x_ref, box_len):
 
 
 _NO_HALO = np.zeros(0, dtype=np.bool_)
+
+
+def grid(lo: np.ndarray, hi: np.ndarray, n: int, radius: float, box: Box
+         ) -> tuple[np.ndarray, np.ndarray]:
+    """Cells at least ``radius`` (m) wide over ``[lo, hi]`` (the periodic cell on periodic
+    axes) for ``n`` points: ``(ncell, size)`` per axis, at most ``4 n + 64`` cells in all."""
+    d = lo.shape[0]
+    periodic = box.periodic
+    ncell = np.empty(d, dtype=np.int64)
+    size = np.empty(d)
+    for k in range(d):
+        if periodic[k]:
+            ncell[k] = max(1, int(box.length[k] // radius))
+            size[k] = box.length[k] / ncell[k]
+        else:
+            # Cells of at least the candidate radius; their count is bounded by n per
+            # axis, which keeps a sparse cloud from asking for a huge grid.
+            span = float(hi[k] - lo[k])
+            ncell[k] = max(1, min(int(span // radius) + 1, n))
+            size[k] = max(radius, span / ncell[k] * (1 + 1e-12))
+    # Bound the grid by the particle count: a sparse cloud must not ask for a huge one.
+    while int(np.prod(ncell)) > 4 * n + 64:
+        k = int(np.argmax(ncell))
+        ncell[k] = max(1, ncell[k] // 2)
+        span = float(hi[k] - lo[k])
+        size[k] = max(radius, span / ncell[k] * (1 + 1e-12))
+        if periodic[k]:
+            size[k] = box.length[k] / ncell[k]
+    return ncell, size
 
 
 @attrs.define
@@ -296,33 +401,14 @@ class CellList:
 
     def build(self, x: np.ndarray) -> None:
         """Build the list for positions ``x`` (N, d) inside the periodic cell."""
-        n, d = x.shape
+        n = x.shape[0]
         radius = self.radius
         periodic = self.box.periodic
         if n == 0:
             self.start, self.nbr = np.zeros(1, np.int64), np.empty(0, np.int32)
         else:
-            lo, hi = x.min(axis=0), x.max(axis=0)
-            ncell = np.empty(d, dtype=np.int64)
-            size = np.empty(d)
-            for k in range(d):
-                if periodic[k]:
-                    ncell[k] = max(1, int(self.box.length[k] // radius))
-                    size[k] = self.box.length[k] / ncell[k]
-                else:
-                    # Cells of at least the candidate radius; their count is bounded by n per
-                    # axis, which keeps a sparse cloud from asking for a huge grid.
-                    span = float(hi[k] - lo[k])
-                    ncell[k] = max(1, min(int(span // radius) + 1, n))
-                    size[k] = max(radius, span / ncell[k] * (1 + 1e-12))
-            # Bound the grid by the particle count: a sparse cloud must not ask for a huge one.
-            while int(np.prod(ncell)) > 4 * n + 64:
-                k = int(np.argmax(ncell))
-                ncell[k] = max(1, ncell[k] // 2)
-                span = float(hi[k] - lo[k])
-                size[k] = max(radius, span / ncell[k] * (1 + 1e-12))
-                if periodic[k]:
-                    size[k] = self.box.length[k] / ncell[k]
+            lo = x.min(axis=0)
+            ncell, size = grid(lo, x.max(axis=0), n, radius, self.box)
             group = self.group if self.group is not None else np.full(n, -1, np.int64)
             halo = self.halo if self.halo is not None else _NO_HALO
             self.start, self.nbr = half_list(x, lo, size, ncell, periodic, self.box.lo,
@@ -391,18 +477,22 @@ class CrossSearch:
             self._pairs = None
 
     def candidates(self, queries: np.ndarray, sources: np.ndarray,
-                   index: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                   index: np.ndarray | None = None, *, fixed_queries: bool = False
+                   ) -> tuple[np.ndarray, np.ndarray]:
         """``(q, s)`` index pairs with ``|queries[q] - sources[s]| < radius + skin`` at build time.
 
         Sorted by query index. With ``index`` the sources are ``sources[index]`` (and ``s``
-        indexes ``index``), gathered only when the list is rebuilt.
+        indexes ``index``), gathered only when the list is rebuilt. ``fixed_queries``: the
+        caller knows the queries are where they were at the last call (their displacement
+        is not checked).
         """
         length = self.box.length if self.box is not None else np.zeros(queries.shape[1])
         limit = (0.25 * self.skin) ** 2
         n_src = sources.shape[0] if index is None else index.shape[0]
         if (self._q_ref is None or self._q_ref.shape != queries.shape
                 or self._s_ref is None or self._s_ref.shape != (n_src, queries.shape[1])
-                or max_displacement2_periodic(queries, self._q_ref, length) > limit
+                or (not fixed_queries
+                    and max_displacement2_periodic(queries, self._q_ref, length) > limit)
                 or (max_displacement2_periodic(sources, self._s_ref, length) if index is None
                     else max_displacement2_indexed(sources, index, self._s_ref, length))
                 > limit):
@@ -411,25 +501,18 @@ class CrossSearch:
         return self._pairs
 
     def _build(self, queries: np.ndarray, sources: np.ndarray) -> None:
-        from scipy.spatial import cKDTree  # imported when first needed: it takes a while
-
-        if self.box is not None and self.box.periodic.any():
-            lo = np.where(self.box.periodic, self.box.lo, 0.0)
-            span = np.where(self.box.periodic, self.box.length, 0.0)
-            q = queries - lo
-            s = sources - lo
-            for a in np.flatnonzero(self.box.periodic):
-                q[:, a] = np.mod(q[:, a], span[a])
-                s[:, a] = np.mod(s[:, a], span[a])
-                q[q[:, a] >= span[a], a] = 0.0
-                s[s[:, a] >= span[a], a] = 0.0
-            tq, ts = cKDTree(q, boxsize=span), cKDTree(s, boxsize=span)
+        d = queries.shape[1]
+        box = self.box if self.box is not None else Box.open(d)
+        radius = self.radius + self.skin
+        if queries.shape[0] == 0 or sources.shape[0] == 0:
+            self._pairs = (np.zeros(0, np.intp), np.zeros(0, np.intp))
         else:
-            tq, ts = cKDTree(queries), cKDTree(sources)
-        sdm = tq.sparse_distance_matrix(ts, self.radius + self.skin, output_type="ndarray")
-        order = np.lexsort((sdm["j"], sdm["i"]))
-        self._pairs = (np.ascontiguousarray(sdm["i"][order], dtype=np.intp),
-                       np.ascontiguousarray(sdm["j"][order], dtype=np.intp))
+            both = np.concatenate((queries, sources))
+            lo = both.min(axis=0)
+            ncell, size = grid(lo, both.max(axis=0), both.shape[0], radius, box)
+            qa, sb = cross_list(queries, sources, lo, size, ncell, box.periodic, box.lo,
+                                box.length, radius)
+            self._pairs = (qa.astype(np.intp, copy=False), sb.astype(np.intp, copy=False))
         self._q_ref = queries.copy()
         self._s_ref = sources.copy()
         self.builds += 1
