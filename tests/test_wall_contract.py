@@ -191,3 +191,12 @@ def test_mls_wall_does_not_amplify_particle_noise_into_the_wall():
 
     walls = [b for b in DFGCylinderCase(n=10).build().boundaries if hasattr(b, "radius")]
     assert len(walls) == 2 and all(w.radius == 1.5 for w in walls)
+
+
+def test_a_fit_with_too_few_fluid_particles_in_reach_is_refused_naming_them():
+    # A fit radius of 0.3 supports holds one or two fluid particles per surface point, fewer
+    # than the 5 coefficients of the quadratic.
+    with pytest.raises(ConfigurationError,
+                       match=r"virtual particle\(s\) \[\d+.*\] have fewer than 5 fluid "
+                             r"particles within the fit radius"):
+        _ghost_noise_gain(radius=0.3)

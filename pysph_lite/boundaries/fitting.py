@@ -77,13 +77,31 @@ def fit_source(dim: int, order: int, constant: bool, backend: str) -> str:
         "",
         "@_fit_jit",
         "def fit(k, f, x, feet, box_len, inv_h, inv_hf, s_f, q_max, w_in, nfeet, qw, foot_of):",
-        "    given = w_in.shape[0] > 0",
         "    P = k.shape[0]",
+        "    nw = qw.shape[0]",
         f"    wphi = np.empty((P, {nb_}))",
         "    weight = np.empty(P)",
         f"    q = np.empty((P, {dim}))",
-        "    counts = np.zeros(nfeet, dtype=np.int64)",
-        f"    A = np.zeros((nfeet, {nb_}, {nb_}))",
+        "    ok = np.empty(nfeet, dtype=np.bool_)",
+        "    counts = np.empty(nfeet, dtype=np.int64)",
+        f"    y = np.empty((nw, {nb_}))",
+        f"    Y = np.empty((nw, {nb_}, {dim}))",
+        f"    A = np.empty((nfeet, {nb_}, {nb_}))",
+        "    fit_into(k, f, x, feet, box_len, inv_h, inv_hf, s_f, q_max, w_in, qw, foot_of,",
+        "             wphi, weight, q, ok, counts, y, Y, A)",
+        "    return wphi, weight, q, ok, counts, y, Y, A",
+        "",
+        "",
+        "@_fit_jit",
+        "def fit_into(k, f, x, feet, box_len, inv_h, inv_hf, s_f, q_max, w_in, qw, foot_of,",
+        "             wphi, weight, q, ok, counts, y, Y, A):",
+        "    # Writes (wphi, weight, q, ok, counts, y, Y, A), shaped as fit makes them;",
+        "    # returns the number of feet with fewer fluid particles than coefficients.",
+        "    given = w_in.shape[0] > 0",
+        "    P = k.shape[0]",
+        "    nfeet = counts.shape[0]",
+        "    counts[:] = 0",
+        "    A[...] = 0.0",
         "    for p in range(P):",
         "        a = k[p]",
         "        fp = f[p]",
@@ -118,12 +136,14 @@ def fit_source(dim: int, order: int, constant: bool, backend: str) -> str:
     lines += [f"{ind}A[a, {r}, {c}] += wp{r} * p{c}"
               for r in range(nb_) for c in range(r, nb_)]
     lines += [
-        "    ok = np.zeros(nfeet, dtype=np.bool_)",
+        "    short = 0",
         "    for a in range(nfeet):",
         f"        ok[a] = counts[a] >= {nb_} and _cholesky(A[a])",
+        f"        if counts[a] < {nb_}:",
+        "            short += 1",
         "    nw = qw.shape[0]",
-        f"    y = np.zeros((nw, {nb_}))",
-        f"    Y = np.zeros((nw, {nb_}, {dim}))",
+        "    y[...] = 0.0",
+        "    Y[...] = 0.0",
         f"    rhs = np.empty(({nb_}, {1 + dim}))",
         "    for m in range(nw):",
         "        a = foot_of[m]",
@@ -151,7 +171,7 @@ def fit_source(dim: int, order: int, constant: bool, backend: str) -> str:
         "            y[m, r] = rhs[r, 0]",
         f"            for c in range({dim}):",
         "                Y[m, r, c] = rhs[r, 1 + c]",
-        "    return wphi, weight, q, ok, counts, y, Y, A",
+        "    return short",
         "",
     ]
     return "\n".join(lines)
@@ -192,9 +212,10 @@ def _no_shape(q: float) -> tuple[float, float]:  # pragma: no cover - never call
     return 0.0, 0.0
 
 
-def fit_function(dim: int, order: int, kernel: Any, constant: bool = False
-                 ) -> Callable[..., tuple[np.ndarray, ...]]:
-    """The compiled ``fit`` for ``dim``, polynomial degree ``order`` and ``kernel``.
+def fit_function(dim: int, order: int, kernel: Any, constant: bool = False,
+                 into: bool = False) -> Callable[..., Any]:
+    """The compiled ``fit`` for ``dim``, polynomial degree ``order`` and ``kernel``
+    (with ``into``: ``fit_into``, below).
 
     ``fit(k, f, x, feet, box_len, inv_h, inv_hf, s_f, q_max, w_in, nfeet, qw, foot_of)``:
     pairs ``(k[p], f[p])`` of foot and fluid particle, positions ``x``, foot positions
@@ -203,11 +224,16 @@ def fit_function(dim: int, order: int, kernel: Any, constant: bool = False
     pair if not empty; and the evaluation points as ``qw = (x_w - s)/h`` with their feet
     ``foot_of``. Returns ``(wphi, weight, q, ok, counts, y, Y, A)`` (module docstring),
     ``A`` holding the Cholesky factors of the normal matrices.
+    ``fit_into(k, f, x, feet, box_len, inv_h, inv_hf, s_f, q_max, w_in, qw, foot_of, wphi,
+    weight, q, ok, counts, y, Y, A)`` writes the same arrays into the ones given (shaped
+    as ``fit`` makes them), for a caller that fits at every step, and returns the number of
+    feet with fewer fluid particles in reach than the fit has coefficients.
     A kernel without a compiled shape (see :meth:`Kernel.compiled_shape
     <pysph_lite.kernels.base.Kernel.compiled_shape>`) passes its weights in ``w_in``.
     """
     shape = kernel.compiled_shape()
-    return _fit_module(dim, order, constant, shape or _no_shape, "numba").fit  # type: ignore
+    mod = _fit_module(dim, order, constant, shape or _no_shape, "numba")
+    return mod.fit_into if into else mod.fit  # type: ignore[attr-defined]
 
 
 def fit_weights(kernel: Any, k: np.ndarray, f: np.ndarray, x: np.ndarray, feet: np.ndarray,
@@ -226,17 +252,24 @@ def fit_weights(kernel: Any, k: np.ndarray, f: np.ndarray, x: np.ndarray, feet: 
 def foot_moments(k, f, wphi, v, v_wall, nfeet):
     """``b[a, r, c] = Σ_f w φ_r (v_f - v_wall)_c`` per foot ``a`` (``v_wall`` (nfeet, d): the
     imposed value at each foot; zero for the free form)."""
+    b = np.empty((nfeet, wphi.shape[1], v.shape[1]))
+    foot_moments_into(k, f, wphi, v, v_wall, b)
+    return b
+
+
+@_jit
+def foot_moments_into(k, f, wphi, v, v_wall, b):
+    """:func:`foot_moments` written into ``b`` (nfeet, nb, d), which it overwrites."""
     P, nb_ = wphi.shape
     d = v.shape[1]
-    b = np.zeros((nfeet, nb_, d))
+    b[...] = 0.0
     for p in range(P):
         a = k[p]
         for c in range(d):
             dv = v[f[p], c] - v_wall[a, c]
             for r in range(nb_):
                 b[a, r, c] += wphi[p, r] * dv
-    return b
 
 
 __all__ = ["cholesky", "fit_function", "fit_source", "fit_weights", "foot_moments",
-           "monomial_exponents"]
+           "foot_moments_into", "monomial_exponents"]

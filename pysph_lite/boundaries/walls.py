@@ -42,7 +42,7 @@ acceleration too, ``(g - a_w)·(x_w - x_f)`` with the centripetal
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import attrs
 import numba as nb
@@ -551,12 +551,13 @@ def _separations(k, f, xw, x, box_len, out):
 def _set_pressure_and_density(ctx: Evaluation, owned: np.ndarray, num: np.ndarray,
                               den: np.ndarray) -> None:
     p = ctx.particles
-    if den.size and den.min() > 0.0:  # every virtual particle has fluid in reach
+    if den.size and _all_positive(den):  # every virtual particle has fluid in reach
         pw = num / den
-        p.p[owned] = pw
         if ctx.eos.has_inverse:
-            rho = ctx.eos.density(pw)
-            p.rho[owned] = np.where(rho > 0, rho, ctx.eos.rho0)
+            rho = np.asarray(ctx.eos.density(pw), dtype=float)
+            _store_pressure_density(owned, pw, rho, ctx.eos.rho0, p.p, p.rho)
+        else:
+            p.p[owned] = pw
         return
     has = den > 0
     idx = owned[has]
@@ -637,6 +638,32 @@ def _ghost_velocity(b, y, foot_of, v_wall, widx, v):
             for r in range(nb_):
                 s += y[w_, r] * b[a, r, c]
             v[widx[w_], c] = s
+
+
+@_jit
+def _extrapolated_velocity(k, f, wphi, v, v_feet, b, y, foot_of, v_wall, widx):
+    """The fit's moments of the flow velocities into ``b`` (:func:`fitting.foot_moments_into`),
+    then :func:`_ghost_velocity` from them: one call for :meth:`ExtrapolatedWall.set_velocity`."""
+    fitting.foot_moments_into(k, f, wphi, v, v_feet, b)
+    _ghost_velocity(b, y, foot_of, v_wall, widx, v)
+
+
+@_jit
+def _store_pressure_density(owned, pw, rho, rho0, p, rho_out):
+    """``p[owned] = pw`` and ``rho_out[owned] = rho`` where it is > 0, else ``rho0``."""
+    for a in range(owned.shape[0]):
+        i = owned[a]
+        p[i] = pw[a]
+        rho_out[i] = rho[a] if rho[a] > 0.0 else rho0
+
+
+@_jit
+def _all_positive(a):
+    """Whether every entry of ``a`` is > 0 (True for none)."""
+    for i in range(a.shape[0]):  # noqa: SIM110 - numba compiles the loop, not all()
+        if not a[i] > 0.0:
+            return False
+    return True
 
 
 @_jit
@@ -845,8 +872,9 @@ class ExtrapolatedWall(WallBoundary):
     #: (``pressure="momentum"``).
     _laplacian: np.ndarray | None = attrs.field(default=None, init=False, repr=False,
         on_setattr=attrs.setters.NO_OP)
-    #: A wall at rest: ``((h, velocity), feet, (x_w - s)/h)``, from the first update.
-    _static: tuple[tuple[float, bytes], np.ndarray, np.ndarray] | None = attrs.field(
+    #: A wall at rest: ``((h, velocity, moves, rotating), feet, (x_w - s)/h, the fit's
+    #: constants)``, from the first update.
+    _static: tuple[Any, ...] | None = attrs.field(
         default=None, init=False, repr=False, on_setattr=attrs.setters.NO_OP)
     #: The fit's fluid particles for the current candidate list and flow particles:
     #: ``(list, flow indices, indices)``.
@@ -855,6 +883,12 @@ class ExtrapolatedWall(WallBoundary):
     #: ``(evaluation, moments)`` of the latest :meth:`_moments`.
     _moment_cache: tuple[Evaluation, np.ndarray] | None = attrs.field(
         default=None, init=False, repr=False, on_setattr=attrs.setters.NO_OP)
+    #: Where the fit is written (:meth:`_fit_arrays`).
+    _fit_out: tuple[np.ndarray, ...] | None = attrs.field(default=None, init=False, repr=False,
+        on_setattr=attrs.setters.NO_OP)
+    #: Where the moments are written (one array, rewritten at every evaluation).
+    _b: np.ndarray | None = attrs.field(default=None, init=False, repr=False,
+        on_setattr=attrs.setters.NO_OP)
 
     @property
     def virtual_pairs(self) -> bool:  # type: ignore[override]
@@ -915,23 +949,24 @@ class ExtrapolatedWall(WallBoundary):
         assert self._offset is not None
         assert self._feet is not None and self._foot_of is not None
         p, kernel, h = ctx.particles, ctx.kernel, ctx.h
-        r_fit = self.radius * kernel.radius(h)
         if self._search is None:
+            r_fit = self.radius * kernel.radius(h)
             self._search = CrossSearch(r_fit, 0.1 * r_fit, ctx.box)
         elif self._search.box is None:
             self._search.box = ctx.box
         if self._fit_fn is None:
-            self._fit_fn = fitting.fit_function(p.dim, self.order, kernel)
+            self._fit_fn = fitting.fit_function(p.dim, self.order, kernel, into=True)
         # The fluid and the buffers of open boundaries, which carry the flow's values too.
         fluid_idx = ctx.flow_index
         # A wall at rest (no displacement, or none to make): its surface, velocity and
         # evaluation points stay as they were while h and its velocity do.
-        at_rest = not self.rotating and (not self.moves or self.velocity is None
-                                         or np.count_nonzero(self.velocity) == 0)
-        key = (h, np.asarray(self.velocity).tobytes())
-        if at_rest and self._static is not None and self._static[0] == key:
-            _, feet, qw = self._static
+        key = (h, np.asarray(self.velocity).tobytes(), self.moves, self.rotating)
+        static = self._static
+        if static is not None and static[0] == key:
+            _, feet, qw, consts = static
         else:
+            at_rest = not self.rotating and (not self.moves or self.velocity is None
+                                             or np.count_nonzero(self.velocity) == 0)
             R = self.follow(p)
             xw = p.x[self.indices]
             if R is None:
@@ -945,20 +980,29 @@ class ExtrapolatedWall(WallBoundary):
             self._v_feet = vs[self._feet]
             feet = s[self._feet]  # the surface moves with the wall
             qw = -offset / h
-            self._static = (key, feet, qw) if at_rest else None
-        k, fl = self._search.candidates(feet, p.x, fluid_idx)
+            r_fit = self.radius * kernel.radius(h)
+            h_fit = r_fit / kernel.support
+            # The fit's scalars, and its weights when the compiled fit computes them (else
+            # None: from the kernel's numpy methods at every update).
+            consts = (r_fit, h_fit, 1.0 / h, 1.0 / h_fit, kernel.sigma / h_fit**p.dim,
+                      kernel.support,
+                      np.zeros(0) if kernel.compiled_shape() is not None else None)
+            self._static = (key, feet, qw, consts) if at_rest else None
+        k, fl = self._search.candidates(feet, p.x, fluid_idx, fixed_queries=static is not None)
         if (self._sources is None or self._sources[0] is not fl
                 or self._sources[1] is not fluid_idx):
             self._sources = (fl, fluid_idx, fluid_idx[fl])
         f = self._sources[2]
-        h_fit = r_fit / kernel.support
         L = ctx.box.length
-        wphi, weight, q, ok, counts, y, Y, chol = self._fit_fn(  # type: ignore[operator]
-            k, f, p.x, feet, L, 1.0 / h, 1.0 / h_fit, kernel.sigma / h_fit**p.dim,
-            kernel.support, fitting.fit_weights(kernel, k, f, p.x, feet, L, h_fit),
-            self._feet.size, qw, self._foot_of)
+        r_fit, h_fit, inv_h, inv_hf, s_f, q_max, w_in = consts
+        if w_in is None:
+            w_in = fitting.fit_weights(kernel, k, f, p.x, feet, L, h_fit)
+        out = self._fit_arrays(k.size, qw.shape[0], p.dim)
+        short = self._fit_fn(k, f, p.x, feet, L, inv_h, inv_hf,  # type: ignore[operator]
+                             s_f, q_max, w_in, qw, self._foot_of, *out)
+        wphi, weight, q, ok, counts, y, Y, chol = out
         nb_ = wphi.shape[1]
-        if np.count_nonzero(counts < nb_):
+        if short:
             too_few = np.flatnonzero(counts < nb_)
             bad = self.indices[np.isin(self._foot_of, too_few)]
             raise ConfigurationError(
@@ -971,18 +1015,42 @@ class ExtrapolatedWall(WallBoundary):
             exps = np.array(fitting.monomial_exponents(p.dim, self.order), dtype=np.int64)
             self._laplacian = _foot_laplacian(chol, ok, exps, 1.0 / h)
 
-    def _moments(self, ctx: Evaluation, fresh: bool = False) -> np.ndarray:
-        """The fit's moments of the flow velocities: computed by :meth:`set_velocity`
-        (``fresh``) and reused by the later hooks of the same evaluation, between which no
-        hook or phase changes the flow's velocities."""
+    def _fit_arrays(self, P: int, nw: int, d: int) -> tuple[np.ndarray, ...]:
+        """The arrays the fit writes (kept while the number of pairs stays): ``(wφ, weight,
+        q, ok, counts, y, Y, A)`` for ``P`` pairs and ``nw`` virtual particles."""
+        assert self._feet is not None
+        nfeet = self._feet.size
+        out = self._fit_out
+        if (out is None or out[0].shape[0] != P or out[5].shape[0] != nw
+                or out[3].shape[0] != nfeet or out[2].shape[1] != d):
+            nb_ = len(fitting.monomial_exponents(d, self.order))
+            out = self._fit_out = (np.empty((P, nb_)), np.empty(P), np.empty((P, d)),
+                                   np.empty(nfeet, np.bool_), np.empty(nfeet, np.int64),
+                                   np.empty((nw, nb_)), np.empty((nw, nb_, d)),
+                                   np.empty((nfeet, nb_, nb_)))
+        return out
+
+    def _moments(self, ctx: Evaluation) -> np.ndarray:
+        """The fit's moments of the flow velocities: computed by :meth:`set_velocity` and
+        reused by the later hooks of the same evaluation, between which no hook or phase
+        changes the flow's velocities (computed here if :meth:`set_velocity` did not run)."""
         assert self._fit is not None and self._feet is not None and self._surface is not None
         cached = self._moment_cache
-        if not fresh and cached is not None and cached[0] is ctx:
+        if cached is not None and cached[0] is ctx:
             return cached[1]
         k, f, _, _, wphi = self._fit[:5]
-        b = fitting.foot_moments(k, f, wphi, ctx.particles.v, self._v_feet, self._feet.size)
+        b = self._moment_buffer(wphi.shape[1], ctx.particles.dim)
+        fitting.foot_moments_into(k, f, wphi, ctx.particles.v, self._v_feet, b)
         self._moment_cache = (ctx, b)
         return b
+
+    def _moment_buffer(self, nb_: int, d: int) -> np.ndarray:
+        """The array the moments of every evaluation are written into (nfeet, nb, d)."""
+        assert self._feet is not None
+        shape = (self._feet.size, nb_, d)
+        if self._b is None or self._b.shape != shape:
+            self._b = np.empty(shape)
+        return self._b
 
     def set_velocity(self, ctx: Evaluation) -> None:
         assert self._fit is not None and self._surface is not None
@@ -991,8 +1059,11 @@ class ExtrapolatedWall(WallBoundary):
                 self.velocity if self.uniform
                 else self.velocity_at(ctx.particles.x[self.indices]))
             return
-        _ghost_velocity(self._moments(ctx, fresh=True), self._fit[5], self._foot_of,
-                        self._surface[2], self.indices, ctx.particles.v)
+        k, f, _, _, wphi, y = self._fit[:6]
+        b = self._moment_buffer(wphi.shape[1], ctx.particles.dim)
+        _extrapolated_velocity(k, f, wphi, ctx.particles.v, self._v_feet, b, y, self._foot_of,
+                               self._surface[2], self.indices)
+        self._moment_cache = (ctx, b)
 
     def set_pressure(self, ctx: Evaluation) -> None:
         assert self._fit is not None and self._surface is not None and self._feet is not None

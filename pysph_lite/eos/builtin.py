@@ -34,10 +34,18 @@ class LinearEOS(EquationOfState):
     has_inverse = True
 
     def pressure(self, rho: np.ndarray) -> np.ndarray:
-        return self.c * self.c * (np.asarray(rho, dtype=float) - self.rho0) + self.p_background
+        # In place on one array; ρ - ρ0 is never -0, so adding a zero p_b changes nothing.
+        p = np.subtract(rho, self.rho0, dtype=float)
+        p *= self.c * self.c
+        if self.p_background:
+            p += self.p_background
+        return p
 
     def density(self, p: np.ndarray) -> np.ndarray:
-        return self.rho0 + (np.asarray(p, dtype=float) - self.p_background) / (self.c * self.c)
+        rho = np.subtract(p, self.p_background, dtype=float)
+        rho /= self.c * self.c
+        rho += self.rho0
+        return rho
 
 
 @attrs.frozen

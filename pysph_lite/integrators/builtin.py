@@ -91,10 +91,13 @@ class LeapfrogDKD(_Cached):
             if rho_n is not None and self._drho is not None:
                 state.rho += 0.5 * dt * self._drho
         rates = system.accelerations(state)
-        state.v[...] = v_n + dt * rates.dvdt
+        # v = v_n + dt a written in place: dt a, then + v_n (the same sum, no temporaries)
+        np.multiply(rates.dvdt, dt, out=state.v)
+        state.v += v_n
         if rates.drhodt is not None:
             base = rho_n if rho_n is not None else state.rho.copy()
-            state.rho[...] = base + dt * rates.drhodt
+            np.multiply(rates.drhodt, dt, out=state.rho)
+            state.rho += base
         self._u = system.drift_velocity(state).copy()
         state.x += 0.5 * dt * self._u
         self._a = rates.dvdt.copy()

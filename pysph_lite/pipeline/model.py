@@ -168,6 +168,7 @@ class Model:
     #: Kernel constants (1/h, σ/h^d, σ/h^(d+1)) for sweeps that recompute W and F.
     _kc: np.ndarray = attrs.field(init=False, factory=lambda: np.zeros(3))
     _active: int = attrs.field(init=False, default=0)
+    _geo_consts: tuple[float, ...] | None = attrs.field(init=False, default=None)
     _ctx: Evaluation | None = attrs.field(init=False, default=None)
     _ctx_x: np.ndarray | None = attrs.field(init=False, default=None)
     _n: int = attrs.field(init=False, default=-1)
@@ -422,13 +423,15 @@ class Model:
         assert nb_.start is not None and nb_.nbr is not None
         k = self.kernel
         h = self.h
-        s_w = k.sigma / h**k.dim
         L = self.box.length
         if self._kernel_compiled:
+            consts = self._geo_consts
+            if consts is None or consts[0] != h:  # (h, 1/h, σ/h^d, σ/h^(d+1), (support h)²)
+                s_w = k.sigma / h**k.dim
+                consts = self._geo_consts = (h, 1.0 / h, s_w, s_w / h, k.radius(h) ** 2)
             self._active = int(self._geometry_fn(
-                state.x, L, nb_.start, nb_.nbr, 1.0 / h, s_w, s_w / h, k.radius(h) ** 2,
-                self._beg, self._end, self._act, self._W, self._F, self._DX, self._tbeg,
-                self._gather))
+                state.x, L, nb_.start, nb_.nbr, *consts[1:], self._beg, self._end, self._act,
+                self._W, self._F, self._DX, self._tbeg, self._gather))
             self._transpose(state.n)
             return
         r = np.empty(nb_.nbr.size)
