@@ -31,10 +31,12 @@ from __future__ import annotations
 
 import argparse
 import ast
+import atexit
 import logging
 import math
 import os
 import sys
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -658,5 +660,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 141
 
 
+def console() -> None:
+    """The ``pysph-lite`` command: :func:`main`, then the exit without the interpreter's
+    teardown.
+
+    When a command has returned, its files are written, synced and renamed into place.
+    What Python would still do is run the ``atexit`` handlers, which this does too, and then
+    take every module apart and free every object, which for numba, LLVM and numpy takes
+    a quarter of a second that nothing needs; that part is skipped. While another
+    non-daemon thread runs, or MPI is loaded (it finalises at the very end of the teardown),
+    the exit is the normal one.
+    """
+    code = main()
+    others = [t for t in threading.enumerate()
+              if t is not threading.main_thread() and not t.daemon and t.is_alive()]
+    if others or "mpi4py" in sys.modules:
+        sys.exit(code)
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (BrokenPipeError, ValueError):  # a reader that went away, a closed stream
+        code = code or 141
+    atexit._run_exitfuncs()  # what the normal exit would run (logging's flush among them)
+    os._exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    console()

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import csv
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -61,3 +63,42 @@ def test_bad_input_is_named(argv, message, capsys, tmp_path):
     code = main([*argv, "--out", str(tmp_path / "x")])
     assert code == 2
     assert message in capsys.readouterr().err
+
+
+def _console(code: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=False)
+
+
+def test_the_command_runs_the_exit_handlers_and_keeps_its_exit_code():
+    # console() skips the interpreter's teardown, not what the normal exit runs.
+    out = _console("import atexit, sys\n"
+                   "atexit.register(lambda: print('atexit ran', flush=True))\n"
+                   "sys.argv = ['pysph-lite', 'run', 'poiseuille', '--ny', '-3']\n"
+                   "from pysph_lite.cli import console\n"
+                   "console()\n")
+    assert out.returncode == 2, out.stderr
+    assert "must be an integer >= 3" in out.stderr
+    assert out.stdout.strip().endswith("atexit ran")
+
+
+def test_the_command_exits_normally_while_another_thread_runs():
+    # A non-daemon thread still running when the command returns is waited for.
+    out = _console("import sys, threading, time\n"
+                   "import pysph_lite.cli as cli\n"
+                   "returned = threading.Event()\n"
+                   "def late():\n"
+                   "    returned.wait(60)\n"
+                   "    time.sleep(0.3)\n"
+                   "    print('thread done', flush=True)\n"
+                   "threading.Thread(target=late).start()\n"
+                   "main = cli.main\n"
+                   "def command(*args):\n"
+                   "    code = main(*args)\n"
+                   "    returned.set()\n"
+                   "    return code\n"
+                   "cli.main = command\n"
+                   "sys.argv = ['pysph-lite', 'plugins']\n"
+                   "cli.console()\n")
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().endswith("thread done")
