@@ -19,7 +19,12 @@ CPU time it used (user + system, from the operating system's accounting of
 the child). On a quiet machine the two agree; on a busy one the wall time
 mostly measures the wait for a core, and the CPU time is the fairer ratio.
 
-    python benchmarks/bench_time_to_solution.py [--pysph-python /path/to/python]
+With ``--repeat N`` it runs N such pairs back to back and gives the ratio of the
+medians, of the fastest runs and the range over the pairs: on a shared machine
+a short process is slowed by others more, in proportion, than a long one, so one pair
+can land far from the typical ratio.
+
+    python benchmarks/bench_time_to_solution.py [--pysph-python /path/to/python] [--repeat N]
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ import os
 import re
 import resource
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -84,7 +90,7 @@ def run_pysph_lite(tmp: Path, env: dict[str, str], extra: list[str]) -> dict:
             "l2_final": summary["errors"][-1]["l2"]}
 
 
-def run_pysph(python: str, rows: int) -> dict | None:
+def run_pysph(python: str, rows: int, warm_up: bool = True) -> dict | None:
     probe = subprocess.run([python, "-c", "import pysph"], capture_output=True, check=False)
     if probe.returncode != 0:
         return None
@@ -92,11 +98,12 @@ def run_pysph(python: str, rows: int) -> dict | None:
         driver = Path(tmp) / "drive_pysph.py"
         driver.write_text(PYSPH_DRIVER)
         env = dict(os.environ, OMP_NUM_THREADS="1")
-        warm = subprocess.run([python, str(driver), str(rows), str(Path(tmp) / "w"), "0.1"],
-                              capture_output=True, text=True, env=env, check=False)
-        if warm.returncode != 0:
-            print(warm.stderr[-3000:], file=sys.stderr)
-            return None
+        if warm_up:
+            warm = subprocess.run([python, str(driver), str(rows), str(Path(tmp) / "w"), "0.1"],
+                                  capture_output=True, text=True, env=env, check=False)
+            if warm.returncode != 0:
+                print(warm.stderr[-3000:], file=sys.stderr)
+                return None
         t0, c0 = time.perf_counter(), _children_cpu()
         proc = subprocess.run([python, str(driver), str(rows), str(Path(tmp) / "o"), "100"],
                               capture_output=True, text=True, env=env, check=False)
@@ -118,11 +125,26 @@ def run_pysph(python: str, rows: int) -> dict | None:
     return data
 
 
+def _ratios(theirs: list[float], ours: list[float]) -> str:
+    med = statistics.median(theirs) / statistics.median(ours)
+    if len(ours) == 1:
+        return f"{med:.1f}"
+    pairs = [a / b for a, b in zip(theirs, ours, strict=True)]
+    return (f"{med:.1f} (medians), {min(theirs) / min(ours):.1f} (fastest runs), "
+            f"{min(pairs):.1f}-{max(pairs):.1f} (each pair)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--pysph-python", default=sys.executable)
     parser.add_argument("--rows", type=int, default=41)
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="pairs of runs (pysph_lite, then PySPH), back to back")
     args = parser.parse_args()
+    if args.repeat < 1:
+        parser.error(f"--repeat must be an integer >= 1, got {args.repeat}")
+    ours_runs: list[dict] = []
+    theirs_runs: list[dict] = []
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         cold = dict(os.environ, PYSPH_LITE_CACHE=str(tmp / "cache"),
@@ -131,23 +153,28 @@ def main() -> None:
         print(f"pysph_lite, first run (empty cache of compiled loops): {first['process_s']:.2f} "
               f"s for the whole process ({first['cpu_s']:.2f} s CPU), of which compiling "
               f"{first['compile_s']:.1f} s", flush=True)
-        ours = run_pysph_lite(tmp, cold, [])
-    print(f"pysph_lite `pysph-lite run poiseuille` ({ours['backend']}): {ours['n_fluid']} fluid "
-          f"particles, {ours['steps']} steps, {ours['process_s']:.2f} s for the whole process "
-          f"({ours['cpu_s']:.2f} s CPU) "
-          f"({ours['run_s']:.2f} s stepping and measuring); L2 max over report times "
-          f"{100 * ours['l2']:.4f} %, at t = 1 s {100 * ours['l2_final']:.5f} % of v0",
-          flush=True)
-    theirs = run_pysph(args.pysph_python, args.rows)
-    if theirs is None:
-        print("PySPH not available to", args.pysph_python, "(pip install pysph): no comparison")
-        return
-    print(f"PySPH poiseuille example: {theirs['n_fluid']} fluid particles, {theirs['steps']} "
-          f"steps, {theirs['process_s']:.2f} s for the whole process ({theirs['cpu_s']:.2f} s "
-          f"CPU); L2 at steady state "
-          f"{100 * theirs['l2_final']:.3f} % of v0")
-    print(f"time to solution, PySPH / pysph_lite: {theirs['process_s'] / ours['process_s']:.1f} "
-          f"(wall), {theirs['cpu_s'] / ours['cpu_s']:.1f} (CPU)")
+        for k in range(args.repeat):
+            ours = run_pysph_lite(tmp, cold, [])
+            ours_runs.append(ours)
+            print(f"pysph_lite `pysph-lite run poiseuille` ({ours['backend']}): "
+                  f"{ours['n_fluid']} fluid particles, {ours['steps']} steps, "
+                  f"{ours['process_s']:.2f} s for the whole process ({ours['cpu_s']:.2f} s CPU) "
+                  f"({ours['run_s']:.2f} s stepping and measuring); L2 max over report times "
+                  f"{100 * ours['l2']:.4f} %, at t = 1 s {100 * ours['l2_final']:.5f} % of v0",
+                  flush=True)
+            theirs = run_pysph(args.pysph_python, args.rows, warm_up=k == 0)
+            if theirs is None:
+                print("PySPH not available to", args.pysph_python,
+                      "(pip install pysph): no comparison")
+                return
+            theirs_runs.append(theirs)
+            print(f"PySPH poiseuille example: {theirs['n_fluid']} fluid particles, "
+                  f"{theirs['steps']} steps, {theirs['process_s']:.2f} s for the whole process "
+                  f"({theirs['cpu_s']:.2f} s CPU); L2 at steady state "
+                  f"{100 * theirs['l2_final']:.3f} % of v0", flush=True)
+    for key, what in (("process_s", "wall"), ("cpu_s", "CPU")):
+        print(f"time to solution, PySPH / pysph_lite ({what}): "
+              + _ratios([r[key] for r in theirs_runs], [r[key] for r in ours_runs]))
 
 
 if __name__ == "__main__":
