@@ -164,9 +164,13 @@ def main() -> None:
                   flush=True)
             theirs = run_pysph(args.pysph_python, args.rows, warm_up=k == 0)
             if theirs is None:
-                print("PySPH not available to", args.pysph_python,
-                      "(pip install pysph): no comparison")
-                return
+                if k == 0:
+                    print("PySPH not available to", args.pysph_python,
+                          "(pip install pysph): no comparison")
+                    return
+                print(f"PySPH failed in pair {k + 1}; the ratios are of the pairs before it")
+                ours_runs.pop()
+                break
             theirs_runs.append(theirs)
             print(f"PySPH poiseuille example: {theirs['n_fluid']} fluid particles, "
                   f"{theirs['steps']} steps, {theirs['process_s']:.2f} s for the whole process "

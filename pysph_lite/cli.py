@@ -665,25 +665,42 @@ def console() -> None:
     teardown.
 
     When a command has returned, its files are written, synced and renamed into place.
-    What Python would still do is run the ``atexit`` handlers, which this does too, and then
-    take every module apart and free every object, which for numba, LLVM and numpy takes
-    a quarter of a second that nothing needs; that part is skipped. While another
-    non-daemon thread runs, or MPI is loaded (it finalises at the very end of the teardown),
-    the exit is the normal one.
+    What Python would still do is run the ``atexit`` handlers, which this does too (and
+    flushes what they print), and then take every module apart and free every object,
+    which for numba, LLVM and numpy takes a quarter of a second that nothing needs; that
+    part is skipped. The exit is the normal one while another non-daemon thread runs,
+    while MPI is loaded (it finalises at the very end of the teardown), and under a
+    profiler or tracer (which write their results at the teardown).
     """
     code = main()
     others = [t for t in threading.enumerate()
               if t is not threading.main_thread() and not t.daemon and t.is_alive()]
-    if others or "mpi4py" in sys.modules:
+    if (others or "mpi4py" in sys.modules or sys.getprofile() is not None
+            or sys.gettrace() is not None):
         sys.exit(code)
-    try:
-        sys.stdout.flush()
-        sys.stderr.flush()
-    except (BrokenPipeError, ValueError):  # a reader that went away, a closed stream
-        code = code or 141
+    _flush()
     atexit._run_exitfuncs()  # what the normal exit would run (logging's flush among them)
+    _flush()
     os._exit(code)
 
 
-if __name__ == "__main__":  # pragma: no cover
-    console()
+def _flush() -> None:
+    """Flush Python's and C's standard streams; a reader that went away gets nothing more."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except BrokenPipeError:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, stream.fileno())
+        except (OSError, ValueError):  # a stream closed or replaced by the command
+            pass
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)  # what compiled code printed through C's stdio
+    except (OSError, AttributeError):  # pragma: no cover - no C library to ask
+        pass
+
+
+if __name__ == "__main__":  # pragma: no cover - python -m pysph_lite.cli: the normal exit
+    sys.exit(main())

@@ -440,7 +440,9 @@ class CrossSearch:
     """Pairs between fixed query points and moving source points within ``radius`` (m).
 
     Used by wall treatments that gather fluid data around wall points. The
-    list is reused while sources and queries move less than ``skin / 2``.
+    list is reused while sources and queries each move less than ``skin / 4``
+    (together less than ``skin / 2``). A pair exactly ``radius + skin`` apart
+    is not listed.
     """
 
     radius: float = attrs.field(validator=positive)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import subprocess
 import sys
 
@@ -66,14 +67,16 @@ def test_bad_input_is_named(argv, message, capsys, tmp_path):
 
 
 def _console(code: str) -> subprocess.CompletedProcess[str]:
+    # Buffered streams, as a terminal-less run has them: what is printed must be flushed.
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, check=False)
+                          timeout=120, check=False, env=env)
 
 
 def test_the_command_runs_the_exit_handlers_and_keeps_its_exit_code():
     # console() skips the interpreter's teardown, not what the normal exit runs.
     out = _console("import atexit, sys\n"
-                   "atexit.register(lambda: print('atexit ran', flush=True))\n"
+                   "atexit.register(lambda: print('atexit ran'))\n"
                    "sys.argv = ['pysph-lite', 'run', 'poiseuille', '--ny', '-3']\n"
                    "from pysph_lite.cli import console\n"
                    "console()\n")
@@ -102,3 +105,14 @@ def test_the_command_exits_normally_while_another_thread_runs():
                    "cli.console()\n")
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().endswith("thread done")
+
+
+def test_the_command_exits_normally_under_a_profiler(tmp_path):
+    # A profiler writes its results at the interpreter's teardown.
+    prof = tmp_path / "plugins.prof"
+    out = _console("import cProfile, sys\n"
+                   "sys.argv = ['pysph-lite', 'plugins']\n"
+                   "from pysph_lite.cli import console\n"
+                   f"cProfile.run('console()', {str(prof)!r})\n")
+    assert out.returncode == 0, out.stderr
+    assert prof.stat().st_size > 0

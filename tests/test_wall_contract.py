@@ -10,6 +10,7 @@ passes ``check_boundary`` with its default factory runs as ``--set wall=NAME``.
 from __future__ import annotations
 
 import importlib.metadata as md
+from typing import Any
 
 import attrs
 import numpy as np
@@ -143,10 +144,10 @@ def test_make_wall_refuses_unknown_arguments():
         make_wall(PlainWall, np.arange(3), np.zeros(2), colour="red")
 
 
-def _ghost_noise_gain(radius: float | None = None) -> dict[float, float]:
-    """rms of the ``mls_wall`` virtual particles' velocities over the rms ``ε`` of random
-    fluid velocities, per depth (in spacings) of their layer: fluid on a lattice between two
-    plates at rest (periodic along them), Wendland C2 at h = 1.5 Δ."""
+def _plates(radius: float | None = None, eos: Any = None) -> tuple[Any, np.ndarray, float]:
+    """Fluid on a lattice between two ``mls_wall`` plates at rest (periodic along them),
+    Wendland C2 at h = 1.5 Δ, with random fluid velocities of rms ``ε``, after one
+    evaluation: ``(simulation, the plates' particles, ε)``."""
     import pysph_lite as sl
     from pysph_lite.boundaries.periodic import PeriodicBoundary
     from pysph_lite.geometry import Domain, Rectangle
@@ -164,12 +165,20 @@ def _ghost_noise_gain(radius: float | None = None) -> dict[float, float]:
         wall = attrs.evolve(wall, radius=radius)
     p.v[p.fluid] = eps * np.random.default_rng(3).standard_normal((int(p.fluid.sum()), 2))
     sim = sl.Simulation(particles=p, kernel=kernel, h=h,
-                        eos=registry.create("eos", "linear", c=1.0, rho0=1.0),
+                        eos=eos or registry.create("eos", "linear", c=1.0, rho0=1.0),
                         density=registry.create("density", "consistent_continuity"),
                         viscosity=registry.create("viscosity", "consistent_laplacian", mu=1e-3),
                         boundaries=[PeriodicBoundary(0, 0.0, L), wall],
                         integrator=registry.create("integrators", "leapfrog"))
     sim.model.rates(sim.particles, 0.0)
+    return sim, idx, eps
+
+
+def _ghost_noise_gain(radius: float | None = None) -> dict[float, float]:
+    """rms of the ``mls_wall`` virtual particles' velocities over the rms ``ε`` of random
+    fluid velocities, per depth (in spacings) of their layer (:func:`_plates`)."""
+    sim, idx, eps = _plates(radius)
+    d, H = 0.01, 0.12
     y = sim.particles.x[idx, 1]
     depth = np.round(np.minimum(np.abs(y), np.abs(y - H)) / d, 6)
     v = sim.particles.v[idx]
@@ -200,3 +209,15 @@ def test_a_fit_with_too_few_fluid_particles_in_reach_is_refused_naming_them():
                        match=r"virtual particle\(s\) \[\d+.*\] have fewer than 5 fluid "
                              r"particles within the fit radius"):
         _ghost_noise_gain(radius=0.3)
+
+
+def test_an_eos_whose_inverse_gives_one_density_for_all_sets_the_wall_density():
+    from pysph_lite.eos.builtin import LinearEOS
+
+    @attrs.frozen
+    class OneDensity(LinearEOS):
+        def density(self, p):
+            return np.float64(0.75)  # one value for every pressure
+
+    sim, idx, _ = _plates(eos=OneDensity(c=1.0, rho0=1.0))
+    assert np.all(sim.particles.rho[idx] == 0.75)

@@ -555,6 +555,8 @@ def _set_pressure_and_density(ctx: Evaluation, owned: np.ndarray, num: np.ndarra
         pw = num / den
         if ctx.eos.has_inverse:
             rho = np.asarray(ctx.eos.density(pw), dtype=float)
+            if rho.shape != pw.shape:  # an EOS may give one value for all
+                rho = np.broadcast_to(rho, pw.shape).copy()
             _store_pressure_density(owned, pw, rho, ctx.eos.rho0, p.p, p.rho)
         else:
             p.p[owned] = pw
@@ -900,6 +902,7 @@ class ExtrapolatedWall(WallBoundary):
     def prepare(self, particles: Particles) -> None:
         super().prepare(particles)
         self._static = self._sources = self._moment_cache = None
+        self._fit_out = self._b = None  # sized for this order
         d = particles.dim
         if self.surface_points.shape != (self.indices.size, d):
             raise ConfigurationError(
@@ -962,7 +965,8 @@ class ExtrapolatedWall(WallBoundary):
         # evaluation points stay as they were while h and its velocity do.
         key = (h, np.asarray(self.velocity).tobytes(), self.moves, self.rotating)
         static = self._static
-        if static is not None and static[0] == key:
+        at_rest_as_before = static is not None and static[0] == key
+        if at_rest_as_before:
             _, feet, qw, consts = static
         else:
             at_rest = not self.rotating and (not self.moves or self.velocity is None
@@ -988,7 +992,7 @@ class ExtrapolatedWall(WallBoundary):
                       kernel.support,
                       np.zeros(0) if kernel.compiled_shape() is not None else None)
             self._static = (key, feet, qw, consts) if at_rest else None
-        k, fl = self._search.candidates(feet, p.x, fluid_idx, fixed_queries=static is not None)
+        k, fl = self._search.candidates(feet, p.x, fluid_idx, fixed_queries=at_rest_as_before)
         if (self._sources is None or self._sources[0] is not fl
                 or self._sources[1] is not fluid_idx):
             self._sources = (fl, fluid_idx, fluid_idx[fl])
@@ -1023,7 +1027,7 @@ class ExtrapolatedWall(WallBoundary):
         out = self._fit_out
         if (out is None or out[0].shape[0] != P or out[5].shape[0] != nw
                 or out[3].shape[0] != nfeet or out[2].shape[1] != d):
-            nb_ = len(fitting.monomial_exponents(d, self.order))
+            nb_ = len(fitting.monomial_exponents(d, self.order))  # kept from prepare on
             out = self._fit_out = (np.empty((P, nb_)), np.empty(P), np.empty((P, d)),
                                    np.empty(nfeet, np.bool_), np.empty(nfeet, np.int64),
                                    np.empty((nw, nb_)), np.empty((nw, nb_, d)),
