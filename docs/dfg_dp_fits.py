@@ -5,7 +5,7 @@
 RUN is a run of ``pysph-lite run dfg --benchmark 2D-1 --set n=N`` with npz
 snapshots holding ``p`` (``--snapshot-times ... --fields v,p,rho``). For
 each fit (order 1 or 2; radius 1, 1.5, 2 or 3 kernel supports) prints the
-mean over the snapshots of p(front) - p(back) and its deviation from the
+mean over the snapshots after t = 0 of p(front) - p(back) and its deviation from the
 benchmark's 0.11752 Pa.
 """
 
@@ -30,10 +30,14 @@ def main() -> int:
     sim = registry.get("cases", "dfg")(benchmark="2D-1", n=n).build()
     points = np.array([FRONT, BACK], dtype=float)
     found: dict[tuple[int, float], list[float]] = {}
+    used = 0
     for entry in index["snapshots"]:
         name = next(f for f in entry["files"] if f.endswith(".npz"))
         with np.load(run / name) as data:
+            if float(data["t"]) == 0.0:
+                continue  # the fluid at rest, which every run also writes
             x, p, fluid = data["x"], data["p"], data["fluid"]
+        used += 1
         near = np.flatnonzero(fluid & (np.linalg.norm(x - np.asarray(CENTRE), axis=1) < 0.5))
         for order in (1, 2):
             for supports in (1.0, 1.5, 2.0, 3.0):
@@ -41,7 +45,7 @@ def main() -> int:
                              radius=supports * sim.kernel.radius(sim.h), order=order)
                 found.setdefault((order, supports), []).append(
                     float(fit.value[0, 0] - fit.value[1, 0]))
-    print(f"{len(index['snapshots'])} snapshots of {run}")
+    print(f"{used} snapshots of {run} (t > 0)")
     for (order, supports), values in found.items():
         mean = float(np.mean(values))
         print(f"order {order}, {supports:g} supports: Δp {mean:.4f} Pa "

@@ -3,6 +3,7 @@
 end time (``--snapshot-times T --fields v,p,rho --formats npz``):
 
     python docs/generate_dfg.py RUN_COARSE RUN_FINE     # writes docs/img/dfg-*.png
+    python docs/generate_dfg.py --name dfg-eulerian RUN_COARSE RUN_FINE
 
 ``dfg-forces.png``: c_D(t) and c_L(t) of both runs, from the momentum balance around the
 cylinder and from the surface traction, with the benchmark's bounds; ``dfg-velocity.png``:
@@ -26,7 +27,8 @@ IMG = Path(__file__).parent / "img"
 
 def _case(run: Path) -> DFGCylinderCase:
     s = json.loads((run / "summary.json").read_text())
-    return DFGCylinderCase(benchmark=s["benchmark"], n=int(s["resolution"]))
+    return DFGCylinderCase(benchmark=s["benchmark"], n=int(s["resolution"]),
+                           preset=s.get("preset", "default"))
 
 
 def _running_mean(t: np.ndarray, f: np.ndarray, width: float) -> np.ndarray:
@@ -140,12 +142,15 @@ def table(runs: list[Path]) -> None:
 
 
 def main(argv: list[str]) -> None:
+    name = "dfg"
+    if argv[:1] == ["--name"] and len(argv) > 1:
+        name, argv = argv[1], argv[2:]
     if len(argv) != 2:
-        raise SystemExit("usage: python docs/generate_dfg.py RUN_COARSE RUN_FINE")
+        raise SystemExit("usage: python docs/generate_dfg.py [--name NAME] RUN_COARSE RUN_FINE")
     runs = [Path(a) for a in argv]
     IMG.mkdir(exist_ok=True)
-    forces_figure(runs, IMG / "dfg-forces.png")
-    velocity_figure(runs[-1], IMG / "dfg-velocity.png")
+    forces_figure(runs, IMG / f"{name}-forces.png")
+    velocity_figure(runs[-1], IMG / f"{name}-velocity.png")
     table(runs)
 
 

@@ -189,8 +189,10 @@ def test_restart_is_bit_identical_while_particles_cross():
         assert_same(final, sim.state_dict())
 
 
-@pytest.mark.parametrize(("benchmark", "t_end"), [("2D-1", 0.03), ("2D-2", 0.03)])
-def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, t_end):
+@pytest.mark.parametrize(("benchmark", "preset", "t_end"),
+                         [("2D-1", "default", 0.03), ("2D-2", "default", 0.03),
+                          ("2D-1", "eulerian", 0.03)])
+def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, preset, t_end):
     # A few report times of the coarsest resolution (D/Δ = 10) during the inflow's ramp:
     # the plumbing of the benchmark (forces.csv, cd/cl/dp in summary.json, the mass
     # account of inlet and outlet). Its accuracy is measured by long runs
@@ -198,8 +200,8 @@ def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, t_e
     from pysph_lite.cases.dfg import DFGCylinderCase
 
     out = tmp_path / "dfg"
-    assert main(["run", "dfg", "--benchmark", benchmark, "--set", "n=10", "--t-end",
-                 str(t_end), "--out", str(out), "-q", "--no-plot"]) == 0
+    assert main(["run", "dfg", "--benchmark", benchmark, "--preset", preset, "--set", "n=10",
+                 "--t-end", str(t_end), "--out", str(out), "-q", "--no-plot"]) == 0
     s = json.loads((out / "summary.json").read_text())
     rows = [ln.split(",") for ln in (out / "forces.csv").read_text().splitlines()]
     header, rows = rows[0], rows[1:]
@@ -224,6 +226,17 @@ def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, t_e
             [float(r[2]), float(r[3])]))[0] for r in cyl]), rel=1e-12)
         assert cd != 0.0 and cl != 0.0
     assert abs(s["mass"]["relative_imbalance"]) <= 4 * np.finfo(float).eps
+    if preset == "eulerian":  # fixed points: nothing crosses a face
+        assert s["mass"]["exchanges"] == 0 and s["mass"]["particles_in"] == 0
+
+
+def test_dfg_refuses_fixed_points_for_the_shedding_benchmark():
+    from pysph_lite.cases.dfg import DFGCylinderCase
+
+    with pytest.raises(ConfigurationError, match=r"2D-2 needs moving particles.*'eulerian'"):
+        DFGCylinderCase(benchmark="2D-2", preset="eulerian", n=10)
+    with pytest.raises(ConfigurationError, match="cell Reynolds number"):
+        DFGCylinderCase(benchmark="2D-2", shifting="eulerian", n=10)
 
 
 def test_an_inlet_deletes_fluid_pushed_back_into_its_lattice():
@@ -257,7 +270,7 @@ def test_an_inlet_deletes_fluid_pushed_back_into_its_lattice():
 
 
 
-def _uniform_stream(n: int = 40, ny: int = 8) -> sl.Simulation:
+def _uniform_stream(n: int = 40, ny: int = 8, shifting: object = None) -> sl.Simulation:
     """A uniform stream ``U = 0.1`` m/s along the strip [0, 1] m (periodic across), from a
     velocity inlet to an outlet held at ``p = 0``; c = 1 m/s, ρ0 = 1 kg/m³, no force."""
     from pysph_lite.boundaries.periodic import PeriodicBoundary
@@ -280,8 +293,27 @@ def _uniform_stream(n: int = 40, ny: int = 8) -> sl.Simulation:
         particles=parts, kernel=k, h=d, eos=create("eos", "linear", c=c, rho0=rho0),
         density=create("density", "consistent_continuity"),
         viscosity=create("viscosity", "morris", mu=1e-4), boundaries=bcs,
-        integrator=create("integrators", "leapfrog"),
+        integrator=create("integrators", "leapfrog"), shifting=shifting,
         bounds=(np.array([-nb * d, -np.inf]), np.array([L + nb * d, np.inf])))
+
+
+def test_open_boundaries_keep_their_points_in_the_eulerian_frame():
+    # With fixed points, the buffers must not move either: a buffer that drifted with its
+    # velocity would release a column every 0.1 s at U = 0.1 m/s (Δ = 0.025 m) into a
+    # fluid that stays where it is, and the two lattices would overlap. The uniform stream
+    # is an exact steady state, so the fields must stay as they are too.
+    from pysph_lite.shifting.eulerian import EulerianFrame
+
+    sim = _uniform_stream(shifting=EulerianFrame())
+    x0 = sim.particles.x.copy()
+    sim.run(0.5)
+    p = sim.particles
+    report = sim.ledger.report(p)
+    assert report["exchanges"] == 0 and report["particles_in"] == 0
+    assert np.array_equal(p.x, x0)
+    f = p.fluid
+    assert np.max(np.abs(p.v[f] - [0.1, 0.0])) < 1e-12
+    assert np.max(np.abs(p.rho[f] - 1.0)) < 1e-12
 
 
 def test_released_inlet_particles_enter_with_the_flows_density():
@@ -335,3 +367,13 @@ def test_dfg_momentum_balance_is_exact_for_quadratic_fields():
     area = (x1 - x0) * (y1 - y0)
     F = DFGCylinderCase(benchmark="2D-1", n=10).momentum_balance(sim)
     assert pytest.approx([(-a + 2.0 * NU * RHO) * area, 0.0], abs=1e-9) == F
+    # With fixed points the balance takes the momentum's rate of change inside the box
+    # out: a uniform ∂v/∂t = g gives ρ A g, the lattice cells tiling the box exactly.
+    from pysph_lite.shifting.eulerian import EulerianFrame
+
+    g = np.array([0.7, -0.2])
+    sim.shifting = EulerianFrame()
+    sim.model = types.SimpleNamespace(fields={"a": np.tile(g, (len(x), 1))})
+    F = DFGCylinderCase(benchmark="2D-1", n=10).momentum_balance(sim)
+    assert pytest.approx([(-a + 2.0 * NU * RHO) * area - RHO * area * g[0],
+                          -RHO * area * g[1]], abs=1e-9) == F

@@ -46,6 +46,12 @@ distance past a threshold before an exchange is made (then every particle
 past its threshold is exchanged at once), so that a steady inflow changes
 the particle set every few steps, not at every step; the buffer must then be
 ``lag`` deeper than the kernel support.
+
+Under a shifting technique that keeps every particle in place (the Eulerian
+frame, :attr:`~pysph_lite.shifting.base.ParticleShifting.fixed_points`) the
+buffers do not move either: their points carry the same values, nothing
+crosses a face, and the fluid's mass changes through the density of its
+fixed points.
 """
 
 from __future__ import annotations

@@ -40,7 +40,15 @@ high-accuracy values of later finite-element computations, are shipped in
 * Fluid: weakly compressible, linear equation of state with ``c = 15 U_m``
   (Mach number about 0.07 on the fastest streamline), the consistent
   operators of the channel cases (quadratic-fit divergence and Laplacian),
-  Lagrangian particles kept ordered by Fickian shifting.
+  Lagrangian particles kept ordered by Fickian shifting (preset ``default``).
+* Preset ``eulerian``, for 2D-1 only: the same on fixed points
+  (:class:`~pysph_lite.shifting.eulerian.EulerianFrame`). No particle disorder
+  next to the walls and nothing created or deleted at the open ends (their
+  buffers stay in place too); the cylinder's wall is fitted over one support
+  (``cylinder_fit``), the outlet's mean taken over 1 s (``relaxation``), and
+  the momentum balance includes the rate of change of the momentum in its box.
+  2D-2's cell Reynolds number (15 at D/Δ = 10) is far beyond what central
+  differences of the convective term on fixed points bear.
 
 **Measurement.**
 
@@ -110,6 +118,13 @@ PRESET_CHOICES: dict[str, dict[str, Any]] = {
         "kernel": "wendland_c2", "h_factor": 1.5, "density": "consistent_continuity",
         "eos": "linear", "viscosity": "consistent_laplacian", "wall": "mls_wall",
         "integrator": "leapfrog", "shifting": "fickian", "xsph": 0.0, "diffusion": 0.0,
+    },
+    # Fixed points (Eulerian SPH): no particle disorder next to the walls and no particles
+    # created or deleted; 2D-1 only (DFGCylinderCase.__attrs_post_init__).
+    "eulerian": {
+        "kernel": "wendland_c2", "h_factor": 1.5, "density": "consistent_continuity",
+        "eos": "linear", "viscosity": "consistent_laplacian", "wall": "mls_wall",
+        "integrator": "leapfrog", "shifting": "eulerian", "xsph": 0.0, "diffusion": 0.0,
     },
 }
 
@@ -182,14 +197,23 @@ class DFGCylinderCase(LatticeCase):
         mode, which the start-up leaves ringing at a few per cent of c_D; 1.5 s for 2D-2).
     relaxation:
         Time constant of the outlet's running mean of the outflow velocity, s (None:
-        0.2 s for 2D-1, 0.05 s for 2D-2, below the shedding period). While the inflow
-        rises the mean lags the outflow by about ``relaxation × dU/dt``, and the outlet
-        holds the pressure ``ρ c`` times half that above ``p_ref``: the channel fills with
-        the difference (0.5 s with a 1 s ramp held 0.4 Pa, more than three times the
-        benchmark's Δp).
+        0.2 s for 2D-1, 1 s for 2D-1 on fixed points, 0.05 s for 2D-2, below the shedding
+        period). While the inflow rises the mean lags the outflow by about
+        ``relaxation × dU/dt``, and the outlet holds the pressure ``ρ c`` times half that
+        above ``p_ref``: the channel fills with the difference (0.5 s with a 1 s ramp held
+        0.4 Pa, more than three times the benchmark's Δp). A mean that follows the
+        outflow faster than the channel's quarter-wave acoustic period (about 2 s for
+        2D-1) makes the outlet a fixed-pressure end for that mode, which then rings: on
+        fixed points, where no particle disorder damps it, c_D oscillated by ±7 % with
+        0.2 s and by under 1 % with 1 s.
     diffusion:
         ``δ`` of the density diffusion added to the density scheme (None: the preset's;
         0 for none; see :func:`~pysph_lite.density.builtin.diffusion_term`).
+    cylinder_fit:
+        Radius of the cylinder wall's fit in kernel supports (None: 1.5 with moving
+        particles, whose noise a narrower fit amplifies; 1 on fixed points, which carry no
+        such noise: the wider fit resolves the curved wall less well, and gave c_D 2.2 %
+        low at D/Δ = 10 against 0.6 % with one support).
     kernel, h_factor, density, eos, viscosity, wall, integrator, shifting, xsph, cfl, dt:
         Override the preset's choice (registry names; ``shifting = "none"`` for none).
     """
@@ -200,6 +224,7 @@ class DFGCylinderCase(LatticeCase):
     presets: ClassVar[dict[str, str]] = {
         "default": "Lagrangian particles with Fickian shifting, consistent operators, mls walls, "
                    "velocity inlet and non-reflecting outlet",
+        "eulerian": "the same on fixed points (Eulerian SPH), for the steady 2D-1",
     }
     run_metrics: ClassVar[tuple[str, ...]] = ("st", "cd_max", "cl_max", "dp_half")
     #: Every 0.01 s (33 samples per shedding period of 2D-2), to 60 s.
@@ -215,6 +240,7 @@ class DFGCylinderCase(LatticeCase):
     relaxation: float | None = attrs.field(default=None, validator=optional_positive)
     diffusion: float | None = attrs.field(default=None, validator=attrs.validators.optional(
         attrs.validators.and_(attrs.validators.instance_of((int, float)), _non_negative)))
+    cylinder_fit: float | None = attrs.field(default=None, validator=optional_positive)
     kernel: str | None = None
     h_factor: float | None = attrs.field(default=None, validator=optional_positive)
     density: str | None = None
@@ -233,8 +259,26 @@ class DFGCylinderCase(LatticeCase):
             raise ConfigurationError(
                 f"DFGCylinderCase.n = {self.n}: D/Δ must be a multiple of 10, so that the "
                 f"channel height H = 4.1 D is a whole number of spacings (e.g. 10, 20, 30)")
+        if self.benchmark == "2D-2" and self.fixed_points:
+            # Central differences of the convective term on fixed points oscillate above a
+            # cell Reynolds number U_m Δ/ν of about 2; 2D-2 has 15 at D/Δ = 10, and a run
+            # on fixed points there diverged in front of the cylinder at t = 1.76 s.
+            raise ConfigurationError(
+                f"dfg: benchmark 2D-2 needs moving particles, got shifting = "
+                f"{self.choice('shifting')!r} (fixed points; the cell Reynolds number "
+                f"U_m Δ/ν = {self.U_m * self.spacing / NU:g} is above the 2 or so up to which "
+                "central differences of the convective term do not oscillate); use the "
+                "default preset")
 
     # ---- configuration ----------------------------------------------------------------
+    @property
+    def fixed_points(self) -> bool:
+        """Whether the run's shifting technique keeps the particles in place."""
+        name = self.choice("shifting")
+        if name in (None, "none"):
+            return False
+        return bool(getattr(registry.get("shifting", name), "fixed_points", False))
+
     @property
     def U_m(self) -> float:
         """Maximum inflow velocity, m/s."""
@@ -273,6 +317,22 @@ class DFGCylinderCase(LatticeCase):
         if self.window is not None:
             return float(self.window)
         return 2.0 if self.benchmark == "2D-1" else 1.5
+
+    @property
+    def outlet_relaxation(self) -> float:
+        """The outlet's running-mean time constant in force, s (``relaxation``)."""
+        if self.relaxation is not None:
+            return float(self.relaxation)
+        if self.benchmark == "2D-2":
+            return 0.05
+        return 1.0 if self.fixed_points else 0.2
+
+    @property
+    def cylinder_fit_radius(self) -> float:
+        """The cylinder wall's fit radius in force, kernel supports (``cylinder_fit``)."""
+        if self.cylinder_fit is not None:
+            return float(self.cylinder_fit)
+        return 1.0 if self.fixed_points else 1.5
 
     @property
     def default_t_end(self) -> float:  # type: ignore[override]
@@ -339,14 +399,14 @@ class DFGCylinderCase(LatticeCase):
         zero = np.zeros(2)
         # The fit of mls_wall over 1.5 supports: over one, its extrapolation into the wall
         # amplifies particle noise (6 times, rms) into an oscillation that grew along the
-        # plates and diverged at t = 2.4 s (ExtrapolatedWall.radius).
-        fit = 1.5
+        # plates and diverged at t = 2.4 s (ExtrapolatedWall.radius). On fixed points the
+        # plates need it too (one support diverged at the outlet's corners at t = 3.4 s).
         walls = [make_wall(cls, plates, zero, surface_points=disc.surface[plates],
-                           body="plates", radius=fit),
+                           body="plates", radius=1.5),
                  make_wall(cls, cyl, zero, surface_points=disc.surface[cyl],
-                           quadrature=self.quadrature(), body="cylinder", radius=fit)]
-        tau = self.relaxation if self.relaxation is not None else (
-            0.2 if self.benchmark == "2D-1" else 0.05)
+                           quadrature=self.quadrature(), body="cylinder",
+                           radius=self.cylinder_fit_radius)]
+        tau = self.outlet_relaxation
         ends = [VelocityInlet(inlet, (0.0, 0.0), (1.0, 0.0), lb, lag=self.lag,
                               profile=self.profile_function()),
                 NonReflectingOutlet(outlet, (LENGTH, 0.0), (-1.0, 0.0), lb, lag=self.lag,
@@ -403,7 +463,11 @@ class DFGCylinderCase(LatticeCase):
         """The force on the cylinder (N/m) from the momentum balance of the fluid in
         :data:`BALANCE_BOX`: ``F = ∮ (σ·n - ρ u (u·n)) dS`` over the rectangle (``n`` out of
         it, ``σ = -p I + μ (∇u + ∇uᵀ)``), with ``p``, ``u`` and ``∇u`` fitted at midpoint
-        quadrature points of its sides. The rate of change of the momentum inside is left
+        quadrature points of its sides, less the rate of change ``d/dt ∫ ρ u dV`` of the
+        momentum inside. That rate is known where the particles stay in place (the Eulerian
+        frame, ``fixed_points``): there the latest evaluation's acceleration is the local
+        ``∂v/∂t``, summed as ``Σ w_a m_a ∂v_a/∂t`` over the fluid particles, ``w_a`` the
+        part of particle a's lattice cell inside the box. With moving particles it is left
         out: exact for a steady flow, and for 2D-1 its mean over the averaging window is
         the change of that momentum over the window divided by its length."""
         x0, x1, y0, y1 = BALANCE_BOX
@@ -435,7 +499,28 @@ class DFGCylinderCase(LatticeCase):
         strain = G + np.transpose(G, (0, 2, 1))      # symmetric: ∂u_c/∂x_a + ∂u_a/∂x_c
         traction = -pressure[:, None] * N + mu * np.einsum("mac,ma->mc", strain, N)
         flux = RHO * u * np.einsum("ma,ma->m", u, N)[:, None]
-        return ((traction - flux) * Wq[:, None]).sum(axis=0)
+        force = ((traction - flux) * Wq[:, None]).sum(axis=0)
+        if getattr(getattr(sim, "shifting", None), "fixed_points", False):
+            force -= self.box_momentum_rate(sim)
+        return force
+
+    def box_momentum_rate(self, sim: Simulation) -> np.ndarray:
+        """``Σ w_a m_a a_a`` over the fluid particles, N/m: ``w_a`` the fraction of particle
+        a's lattice cell (side Δ) inside :data:`BALANCE_BOX`, ``a_a`` the acceleration of the
+        latest force evaluation (``∂v/∂t`` for fixed particles)."""
+        p = sim.particles
+        a = sim.model.fields["a"]
+        if a.shape != p.v.shape:
+            return np.zeros(p.dim)
+        fl = np.flatnonzero(p.fluid)
+        x0, x1, y0, y1 = BALANCE_BOX
+        half = 0.5 * self.spacing
+        w = np.ones(fl.size)
+        for k, (lo, hi) in enumerate(((x0, x1), (y0, y1))):
+            xk = p.x[fl, k]
+            w *= np.clip(np.minimum(xk + half, hi) - np.maximum(xk - half, lo), 0.0, None)
+        w /= self.spacing**2
+        return (w * p.m[fl]) @ a[fl]
 
     def forces(self, sim: Simulation) -> dict[str, np.ndarray]:
         """The traction on the cylinder integrated over its surface (``cylinder``) and the

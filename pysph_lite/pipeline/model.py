@@ -707,7 +707,10 @@ class Model:
             if ex is not None:
                 ex.sync("velocity", state)
         self._run("drift", ctx, self._pack(state))  # ends with virtual rows zero
+        fixed = bool(getattr(self.shifting, "fixed_points", False))
         for bc in self.boundaries:
+            if fixed and bc.carries_flow:
+                continue  # a buffer stays where it is when no particle moves
             moving = bc.drift_velocity(state)
             if moving is not None and np.count_nonzero(moving[1]):
                 u[moving[0]] = moving[1]

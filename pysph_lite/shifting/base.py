@@ -110,6 +110,9 @@ class ParticleShifting(ABC):
 
     #: Registry group (see :mod:`pysph_lite.registry`).
     group: ClassVar[str] = "shifting"
+    #: True for a technique under which no particle moves (the Eulerian frame): then the
+    #: buffers of open boundaries stay where they are too, and nothing crosses their faces.
+    fixed_points: ClassVar[bool] = False
 
     @classmethod
     def execution(cls) -> str:

@@ -73,7 +73,15 @@ class EulerianFrame(ParticleShifting):
     ``correct`` must stay True (without the correction the fields would be
     those of particles that move while the particles do not). Use it without
     XSPH: the drift phase ends with every fluid particle at rest.
+
+    Open boundaries work in this frame as fixed buffers (:attr:`fixed_points`): an inlet's
+    buffer carries its profile and an outlet's its continued values on points that do not
+    move, so no particle is ever created, handed over or deleted. The mass then lives in
+    the density of fixed points, and the particle ledger of ``summary.json`` (which counts
+    what crosses a face) stays at zero.
     """
+
+    fixed_points = True
 
     def velocity_term(self, setup: Setup) -> Term:
         return Term("Eulerian frame: δu = -v", "gradient", end=frame_velocity_end,
