@@ -117,14 +117,16 @@ PRESET_CHOICES: dict[str, dict[str, Any]] = {
     "default": {
         "kernel": "wendland_c2", "h_factor": 1.5, "density": "consistent_continuity",
         "eos": "linear", "viscosity": "consistent_laplacian", "wall": "mls_wall",
-        "integrator": "leapfrog", "shifting": "fickian", "xsph": 0.0, "diffusion": 0.0,
+        "wall_pressure": "hydrostatic", "integrator": "leapfrog", "shifting": "fickian",
+        "xsph": 0.0, "diffusion": 0.0,
     },
     # Fixed points (Eulerian SPH): no particle disorder next to the walls and no particles
     # created or deleted; 2D-1 only (DFGCylinderCase.__attrs_post_init__).
     "eulerian": {
         "kernel": "wendland_c2", "h_factor": 1.5, "density": "consistent_continuity",
         "eos": "linear", "viscosity": "consistent_laplacian", "wall": "mls_wall",
-        "integrator": "leapfrog", "shifting": "eulerian", "xsph": 0.0, "diffusion": 0.0,
+        "wall_pressure": "momentum", "integrator": "leapfrog", "shifting": "eulerian",
+        "xsph": 0.0, "diffusion": 0.0,
     },
 }
 
@@ -214,6 +216,12 @@ class DFGCylinderCase(LatticeCase):
         particles, whose noise a narrower fit amplifies; 1 on fixed points, which carry no
         such noise: the wider fit resolves the curved wall less well, and gave c_D 2.2 %
         low at D/Δ = 10 against 0.6 % with one support).
+    wall_pressure:
+        The ``pressure`` option of a wall that takes one (``mls_wall``): ``"hydrostatic"``
+        (preset ``default``) or ``"momentum"`` (preset ``eulerian``: the wall-normal
+        momentum balance with its viscous term, which the stagnation point of a body in a
+        flow at Re = 20 needs; on fixed points it gave Δp +24 % against +38 % at D/Δ = 10
+        and +2.9 % against +20 % at 20, c_D alike).
     kernel, h_factor, density, eos, viscosity, wall, integrator, shifting, xsph, cfl, dt:
         Override the preset's choice (registry names; ``shifting = "none"`` for none).
     """
@@ -247,6 +255,8 @@ class DFGCylinderCase(LatticeCase):
     eos: str | None = None
     viscosity: str | None = None
     wall: str | None = None
+    wall_pressure: str | None = attrs.field(
+        default=None, validator=attrs.validators.optional(one_of(("momentum", "hydrostatic"))))
     integrator: str | None = None
     shifting: str | None = None
     xsph: float | None = None
@@ -402,10 +412,11 @@ class DFGCylinderCase(LatticeCase):
         # plates and diverged at t = 2.4 s (ExtrapolatedWall.radius). On fixed points the
         # plates need it too (one support diverged at the outlet's corners at t = 3.4 s).
         walls = [make_wall(cls, plates, zero, surface_points=disc.surface[plates],
-                           body="plates", radius=1.5),
+                           body="plates", radius=1.5, pressure=self.choice("wall_pressure")),
                  make_wall(cls, cyl, zero, surface_points=disc.surface[cyl],
                            quadrature=self.quadrature(), body="cylinder",
-                           radius=self.cylinder_fit_radius)]
+                           radius=self.cylinder_fit_radius,
+                           pressure=self.choice("wall_pressure"))]
         tau = self.outlet_relaxation
         ends = [VelocityInlet(inlet, (0.0, 0.0), (1.0, 0.0), lb, lag=self.lag,
                               profile=self.profile_function()),
