@@ -45,8 +45,10 @@ high-accuracy values of later finite-element computations, are shipped in
   (:class:`~pysph_lite.shifting.eulerian.EulerianFrame`). No particle disorder
   next to the walls and nothing created or deleted at the open ends (their
   buffers stay in place too); the cylinder's wall is fitted over one support
-  (``cylinder_fit``), the outlet's mean taken over 1 s (``relaxation``), and
-  the momentum balance includes the rate of change of the momentum in its box.
+  (``cylinder_fit``), the walls take the pressure of the wall-normal momentum
+  balance with its viscous term (``wall_pressure``), the outlet's mean is
+  taken over 1 s (``relaxation``), and the momentum balance includes the rate
+  of change of the momentum in its box.
   2D-2's cell Reynolds number (15 at D/Δ = 10) is far beyond what central
   differences of the convective term on fixed points bear.
 
