@@ -1,13 +1,13 @@
-"""Figures of the DFG section of docs/open_boundaries.md, from the directories of two runs of
-``pysph-lite run dfg --benchmark 2D-1`` (coarse first), the finer one with a snapshot at its
-end time (``--snapshot-times T --fields v,p,rho --formats npz``):
+"""Figures of the DFG section of docs/open_boundaries.md, from the directories of two or more
+runs of ``pysph-lite run dfg --benchmark 2D-1`` (coarse first), the finest one with a snapshot
+at its end time (``--snapshot-times T --fields v,p,rho --formats npz``):
 
     python docs/generate_dfg.py RUN_COARSE RUN_FINE     # writes docs/img/dfg-*.png
     python docs/generate_dfg.py --name dfg-eulerian RUN_COARSE RUN_FINE
 
-``dfg-forces.png``: c_D(t) and c_L(t) of both runs, from the momentum balance around the
+``dfg-forces.png``: c_D(t) and c_L(t) of the runs, from the momentum balance around the
 cylinder and from the surface traction, with the benchmark's bounds; ``dfg-velocity.png``:
-the speed around the cylinder at the fine run's end, with the recirculation's end marked.
+the speed around the cylinder at the finest run's end, with the recirculation's end marked.
 It prints the table of the section (the summaries' means over the averaging window).
 """
 
@@ -145,8 +145,8 @@ def main(argv: list[str]) -> None:
     name = "dfg"
     if argv[:1] == ["--name"] and len(argv) > 1:
         name, argv = argv[1], argv[2:]
-    if len(argv) != 2:
-        raise SystemExit("usage: python docs/generate_dfg.py [--name NAME] RUN_COARSE RUN_FINE")
+    if len(argv) < 2:
+        raise SystemExit("usage: python docs/generate_dfg.py [--name NAME] RUN_COARSE ... RUN_FINE")
     runs = [Path(a) for a in argv]
     IMG.mkdir(exist_ok=True)
     forces_figure(runs, IMG / f"{name}-forces.png")

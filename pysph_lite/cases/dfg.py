@@ -190,7 +190,9 @@ class DFGCylinderCase(LatticeCase):
     n:
         Resolution ``D/Δ``, a multiple of 10 (so that the channel height is whole spacings).
     c:
-        Sound speed (None: 15 U_m).
+        Sound speed (None: 15 U_m, Mach 0.067 on the axis; on fixed points at D/Δ = 10,
+        30 U_m gave c_D 0.7 % lower and steady sooner, the weak compressibility's share,
+        docs/open_boundaries.md).
     ramp:
         Time over which the inflow rises from rest to the benchmark's, s (None: 3 s for
         2D-1, longer than the channel's quarter-wave acoustic period 4 L/c ≈ 2 s, so that
