@@ -361,7 +361,7 @@ def test_dfg_momentum_balance_is_exact_for_quadratic_fields():
     v = np.column_stack([x[:, 1] ** 2, np.zeros(len(x))])
     parts = sl.Particles(x=x, v=v, m=np.full(len(x), RHO * d * d), rho=np.full(len(x), RHO),
                          fluid=np.ones(len(x), dtype=bool), p=a * x[:, 0])
-    sim = types.SimpleNamespace(particles=parts, h=1.5 * d,
+    sim = types.SimpleNamespace(particles=parts, h=1.5 * d, shifting=None,
                                 kernel=create("kernels", "wendland_c2", dim=2))
     x0, x1, y0, y1 = BALANCE_BOX
     area = (x1 - x0) * (y1 - y0)
@@ -373,7 +373,7 @@ def test_dfg_momentum_balance_is_exact_for_quadratic_fields():
 
     g = np.array([0.7, -0.2])
     sim.shifting = EulerianFrame()
-    sim.model = types.SimpleNamespace(fields={"a": np.tile(g, (len(x), 1))})
+    sim.model = types.SimpleNamespace(latest_acceleration=np.tile(g, (len(x), 1)))
     F = DFGCylinderCase(benchmark="2D-1", n=10).momentum_balance(sim)
     assert pytest.approx([(-a + 2.0 * NU * RHO) * area - RHO * area * g[0],
                           -RHO * area * g[1]], abs=1e-9) == F

@@ -1027,7 +1027,7 @@ class ExtrapolatedWall(WallBoundary):
         out = self._fit_out
         if (out is None or out[0].shape[0] != P or out[5].shape[0] != nw
                 or out[3].shape[0] != nfeet or out[2].shape[1] != d):
-            nb_ = len(fitting.monomial_exponents(d, self.order))  # kept from prepare on
+            nb_ = len(fitting.monomial_exponents(d, self.order))
             out = self._fit_out = (np.empty((P, nb_)), np.empty(P), np.empty((P, d)),
                                    np.empty(nfeet, np.bool_), np.empty(nfeet, np.int64),
                                    np.empty((nw, nb_)), np.empty((nw, nb_, d)),

@@ -515,7 +515,7 @@ class DFGCylinderCase(LatticeCase):
         traction = -pressure[:, None] * N + mu * np.einsum("mac,ma->mc", strain, N)
         flux = RHO * u * np.einsum("ma,ma->m", u, N)[:, None]
         force = ((traction - flux) * Wq[:, None]).sum(axis=0)
-        if getattr(getattr(sim, "shifting", None), "fixed_points", False):
+        if getattr(sim.shifting, "fixed_points", False):
             force -= self.box_momentum_rate(sim)
         return force
 
@@ -524,7 +524,7 @@ class DFGCylinderCase(LatticeCase):
         a's lattice cell (side Δ) inside :data:`BALANCE_BOX`, ``a_a`` the acceleration of the
         latest force evaluation (``∂v/∂t`` for fixed particles)."""
         p = sim.particles
-        a = sim.model.fields["a"]
+        a = sim.model.latest_acceleration
         if a.shape != p.v.shape:
             return np.zeros(p.dim)
         fl = np.flatnonzero(p.fluid)

@@ -688,6 +688,12 @@ class Model:
         self._ctx_x = state.x.copy()
         return Rates(a.copy(), drho)
 
+    @property
+    def latest_acceleration(self) -> np.ndarray:
+        """The acceleration of the latest force evaluation, (N, d), m/s² (zeros before the
+        first; the model's own array, so read it, do not keep it)."""
+        return self.fields["a"]
+
     def drift_velocity(self, state: Particles, t: float) -> np.ndarray:
         """Velocity the positions move with: v + XSPH + shift for the fluid, prescribed for
         virtual particles, on the geometry of the latest evaluation."""
