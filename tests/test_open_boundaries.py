@@ -213,12 +213,16 @@ def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, pre
     cd, cl = case.coefficients(np.array([float(cyl[-1][2]), float(cyl[-1][3])]))
     assert s["benchmark"] == benchmark and s["resolution"] == 10
     assert math.isfinite(s["cd"]) and math.isfinite(s["cl"])
+    bal = [r for r in rows if r[1] == "cylinder_balance"]
     if benchmark == "2D-2":  # no lift period yet in so short a run: no St nor Δp half a period on
         assert s["st"] is None and s["dp"] is None
+        # the maxima of the balance's force, too few samples to be filtered; the surface's
+        assert s["low_pass_hz"] is None
         assert s["cd"] == pytest.approx(max(case.coefficients(np.array(
+            [float(r[2]), float(r[3])]))[0] for r in bal), rel=1e-12)
+        assert s["cd_surface"] == pytest.approx(max(case.coefficients(np.array(
             [float(r[2]), float(r[3])]))[0] for r in cyl), rel=1e-12)
     if benchmark == "2D-1":  # the means over the window: of the momentum balance's force
-        bal = [r for r in rows if r[1] == "cylinder_balance"]
         assert math.isfinite(s["dp"]) and len(bal) == len(cyl)
         assert s["cd"] == pytest.approx(np.mean([case.coefficients(np.array(
             [float(r[2]), float(r[3])]))[0] for r in bal]), rel=1e-12)
@@ -228,6 +232,66 @@ def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, pre
     assert abs(s["mass"]["relative_imbalance"]) <= 4 * np.finfo(float).eps
     if preset == "eulerian":  # fixed points: nothing crosses a face
         assert s["mass"]["exchanges"] == 0 and s["mass"]["particles_in"] == 0
+
+
+def test_dfg_background_pressure_leaves_the_benchmark_quantities_unchanged():
+    # p_b enters the equation of state and the outlet's reference pressure; a constant
+    # added to p has no gradient, so the force on the closed cylinder (its quadrature's
+    # normals sum to zero), the momentum balance over the closed box and Δp must not see it.
+    from pysph_lite.boundaries.open import NonReflectingOutlet
+    from pysph_lite.cases.dfg import DFGCylinderCase
+
+    case = DFGCylinderCase(benchmark="2D-2", n=10)
+    assert case.background_pressure == 5.0
+    assert DFGCylinderCase(benchmark="2D-1", n=10).background_pressure == 0.0
+    sim = case.build()
+    assert sim.eos.p_background == 5.0
+    assert sim.eos.pressure(np.array([1.0]))[0] == 5.0
+    outlet = [bc for bc in sim.boundaries if isinstance(bc, NonReflectingOutlet)]
+    assert len(outlet) == 1 and outlet[0].pressure == 5.0
+    p = sim.particles
+    # a smooth flow-like state: a stagnation-point pressure and a sheared velocity
+    p.p[:] = 2.0 * np.exp(-((p.x[:, 0] - 0.15) ** 2 + (p.x[:, 1] - 0.2) ** 2) / 0.01)
+    p.v[:, 0] = 4.0 * p.x[:, 1] * (0.41 - p.x[:, 1]) / 0.41**2
+    before = case.forces(sim), case.pressure_difference(sim)
+    p.p += 5.0
+    after = case.forces(sim), case.pressure_difference(sim)
+    for body in ("cylinder", "cylinder_balance"):
+        assert np.abs(before[0][body]).max() > 1e-3  # the state does push on the cylinder
+        np.testing.assert_allclose(after[0][body], before[0][body], rtol=0, atol=1e-10)
+    assert after[1] == pytest.approx(before[1], abs=1e-12) and before[1] > 0.5
+    with pytest.raises(ConfigurationError, match=r"p_background must be a finite number >= 0"):
+        DFGCylinderCase(benchmark="2D-2", p_background=-1.0)
+
+
+def test_dfg_shedding_quantities_see_through_the_acoustic_modes():
+    # 2D-2's series: a lift at f = 3 Hz (St = D f/U = 0.3) of amplitude 1 and a drag
+    # 3.2 + 0.02 sin(2·2πft), each with an acoustic oscillation of half the lift's size at
+    # the channel's transverse mode c/(2H) = 27.4 Hz (and 29 Hz). The filter must give St,
+    # the maxima and Δp half a period after a lift maximum as without the acoustics; its
+    # attenuation at 2f is 0.1 %, at f far less, and the window holds 4.5 periods.
+    from pysph_lite.cases.dfg import DFGCylinderCase
+
+    case = DFGCylinderCase(benchmark="2D-2", n=10)
+    assert case.low_pass_cutoff == pytest.approx(0.25 * 22.5 / 0.41)
+    f, q = 3.0, 0.5 * 1.0 * case.U**2 * 0.1
+    t = np.round(0.01 * np.arange(1, 601), 6)
+    w = 2 * np.pi * f * t
+    cl = np.sin(w) + 0.5 * np.sin(2 * np.pi * 27.4 * t)
+    cd = 3.2 + 0.02 * np.sin(2 * w) + 0.5 * np.sin(2 * np.pi * 29.0 * t + 1.0)
+    dp = 2.48 + 0.02 * np.sin(w) + 0.3 * np.sin(2 * np.pi * 27.4 * t)
+    forces = [(tk, body, cd[k] * q, cl[k] * q) for k, tk in enumerate(t)
+              for body in ("cylinder", "cylinder_balance")]
+    th = np.arange(0.0, 360.0, 5.0)
+    records = [{"t": tk, "profile": {"theta": th, "p_surface": np.where(th == 180.0, dp[k], 0.0)}}
+               for k, tk in enumerate(t)]
+    r = case.results(records, forces)
+    assert r["low_pass_hz"] == pytest.approx(13.72, abs=0.01)
+    assert r["st"] == pytest.approx(0.3, rel=1e-3)
+    assert r["cl"] == pytest.approx(1.0, abs=5e-3)
+    assert r["cd"] == pytest.approx(3.22, abs=5e-3)
+    # half a period after a maximum of the lift, sin(w) is at its minimum
+    assert r["dp"] == pytest.approx(2.46, abs=5e-3)
 
 
 def test_dfg_refuses_fixed_points_for_the_shedding_benchmark():
@@ -361,7 +425,9 @@ def test_dfg_momentum_balance_is_exact_for_quadratic_fields():
     v = np.column_stack([x[:, 1] ** 2, np.zeros(len(x))])
     parts = sl.Particles(x=x, v=v, m=np.full(len(x), RHO * d * d), rho=np.full(len(x), RHO),
                          fluid=np.ones(len(x), dtype=bool), p=a * x[:, 0])
-    sim = types.SimpleNamespace(particles=parts, h=1.5 * d, shifting=None,
+    # moving particles, steady: no acceleration, the drift the flow itself ((u·∇)u = 0)
+    model = types.SimpleNamespace(latest_acceleration=np.zeros_like(v), latest_drift_velocity=v)
+    sim = types.SimpleNamespace(particles=parts, h=1.5 * d, shifting=None, model=model,
                                 kernel=create("kernels", "wendland_c2", dim=2))
     x0, x1, y0, y1 = BALANCE_BOX
     area = (x1 - x0) * (y1 - y0)
@@ -372,8 +438,51 @@ def test_dfg_momentum_balance_is_exact_for_quadratic_fields():
     from pysph_lite.shifting.eulerian import EulerianFrame
 
     g = np.array([0.7, -0.2])
+    steady = (-a + 2.0 * NU * RHO) * area
     sim.shifting = EulerianFrame()
     sim.model = types.SimpleNamespace(latest_acceleration=np.tile(g, (len(x), 1)))
     F = DFGCylinderCase(benchmark="2D-1", n=10).momentum_balance(sim)
-    assert pytest.approx([(-a + 2.0 * NU * RHO) * area - RHO * area * g[0],
-                          -RHO * area * g[1]], abs=1e-9) == F
+    assert pytest.approx([steady - RHO * area * g[0], -RHO * area * g[1]], abs=1e-9) == F
+    # Moving particles: the local rate ∂u/∂t = a - (ẋ·∇)u, fitted in the box outside the
+    # cylinder. With a = g and a drift ẋ = (0, s) across u = (y², 0): ∂u/∂t = g - (2 s y, 0),
+    # whose integral over the box less the disc is known. The fits are exact for these
+    # fields; the cells whose centres lie outside the disc approximate it, within the
+    # band |r - R| < Δ/√2 around its rim (area 2πR·√2Δ) times the integrand's size.
+    s_ = 0.5
+    sim.shifting = None
+    sim.model = types.SimpleNamespace(latest_acceleration=np.tile(g, (len(x), 1)),
+                                      latest_drift_velocity=np.tile([0.0, s_], (len(x), 1)))
+    F = DFGCylinderCase(benchmark="2D-1", n=10).momentum_balance(sim)
+    R, yc = 0.05, 0.2
+    int_y = 0.5 * (x1 - x0) * (y1**2 - y0**2) - yc * math.pi * R**2
+    rate = RHO * np.array([g[0] * (area - math.pi * R**2) - 2.0 * s_ * int_y,
+                           g[1] * (area - math.pi * R**2)])
+    band = 2.0 * math.pi * R * math.sqrt(2.0) * d
+    np.testing.assert_allclose(F, [steady - rate[0], -rate[1]], rtol=0,
+                               atol=RHO * band * (np.abs(g).max() + 2 * s_ * (yc + R)))
+    assert abs(2.0 * s_ * int_y) > 4 * RHO * band  # the drift's part is well above that
+
+
+def test_latest_rates_follow_the_particles_through_an_exchange():
+    # What a measurement reads between steps (Model.latest_acceleration, the latest drift
+    # velocity) must belong to the particles now in the set: an exchange deletes and adds
+    # particles and renumbers the rest. A density wave makes both vary along the stream,
+    # so a row carried to the wrong particle shows. The integrator keeps its own copies of
+    # the same rates for its next step (in its checkpoint state), renumbered with the set.
+    sim = _uniform_stream()
+    p = sim.particles
+    p.rho[p.fluid] += 1e-3 * np.sin(2 * np.pi * p.x[p.fluid, 0])
+    deleted = 0
+    while deleted == 0:
+        n_before = sim.particles.n
+        sim.run(sim.t + 0.002)
+        deleted = sim.ledger.report(sim.particles)["particles_deleted"]
+        assert sim.t < 1.0, "no particle was deleted"
+    p = sim.particles
+    assert p.n != n_before or deleted  # the set changed in the last step
+    own = sim.integrator.state_dict()
+    a, u = sim.model.latest_acceleration, sim.model.latest_drift_velocity
+    assert a.shape == u.shape == p.v.shape
+    f = p.fluid
+    assert np.abs(a[f, 0]).max() > 1e-4  # the wave pushes
+    assert np.array_equal(a[f], own["a"][f]) and np.array_equal(u[f], own["u"][f])

@@ -31,8 +31,9 @@ high-accuracy values of later finite-element computations, are shipped in
   (:class:`~pysph_lite.boundaries.open.VelocityInlet`, the parabolic profile
   ramped up from rest over ``ramp`` seconds), those with ``x > 2.2`` the
   outlet's (:class:`~pysph_lite.boundaries.open.NonReflectingOutlet` about
-  ``p = 0``); ``L_b`` is the kernel's support plus the exchange lag
-  (a quarter spacing), rounded up to whole spacings.
+  the background pressure ``p_b``: 0 for 2D-1, 5 Pa for 2D-2); ``L_b`` is the
+  kernel's support plus the exchange lag (a quarter spacing), rounded up to whole
+  spacings.
 * Walls: ``mls_wall`` (quadratic extrapolation that meets no-slip on the
   surface, fitted over 1.5 kernel supports) on the plates and the cylinder;
   the cylinder's wall carries a quadrature of ``8 n`` equally spaced points
@@ -40,7 +41,8 @@ high-accuracy values of later finite-element computations, are shipped in
 * Fluid: weakly compressible, linear equation of state with ``c = 15 U_m``
   (Mach number about 0.07 on the fastest streamline), the consistent
   operators of the channel cases (quadratic-fit divergence and Laplacian),
-  Lagrangian particles kept ordered by Fickian shifting (preset ``default``).
+  Lagrangian particles kept ordered by Fickian shifting (preset ``default``); for
+  2D-2 a background pressure and density diffusion (``p_background``, ``diffusion``).
 * Preset ``eulerian``, for 2D-1 only: the same on fixed points
   (:class:`~pysph_lite.shifting.eulerian.EulerianFrame`). No particle disorder
   next to the walls and nothing created or deleted at the open ends (their
@@ -61,8 +63,10 @@ balance of the fluid in a rectangle around it (``cylinder_balance``,
 every 5° (``profiles.csv``, columns ``theta``, ``p_surface``) and ``u`` on
 the wake's axis ``y = 0.2`` behind it (``x_wake``, ``u_wake``), all by the
 quadratic least-squares fit of the fluid particles around each point
-(:mod:`pysph_lite.sampling`). The pressure next to the cylinder carries a
-particle-scale pattern that the surface traction picks up (its c_D about
+(:mod:`pysph_lite.sampling`); the balance takes the rate of change of the
+momentum in its box out (:meth:`DFGCylinderCase.box_momentum_rate`). The
+pressure next to the cylinder carries a particle-scale pattern that the
+surface traction picks up (its c_D about
 twice the benchmark's at D/Δ = 10, docs/open_boundaries.md); the balance,
 taken over lines half a diameter and more away, does not. ``errors`` holds
 the instantaneous relative deviations of ``c_D``, ``c_L`` (of the balance)
@@ -72,8 +76,11 @@ time series over the last ``window`` seconds
 (:meth:`DFGCylinderCase.results`): for 2D-1 the means of ``c_D``, ``c_L``
 (of the balance; of the surface traction as ``cd_surface``,
 ``cl_surface``), ``Δp`` and ``L_a`` from the last wake line; for
-2D-2 ``St`` from the lift's zero crossings, the maxima of ``c_D`` and
-``c_L`` and ``Δp`` half a period after the last maximum of ``c_L``.
+2D-2 ``St`` from the peak of the lift's spectrum, the maxima of ``c_D`` and
+``c_L`` and ``Δp`` half a period after the last maximum of ``c_L``, all of the
+balance's force (the surface traction's maxima as ``cd_surface``, ``cl_surface``)
+through a low-pass filter below the channel's transverse acoustic modes
+(:attr:`DFGCylinderCase.low_pass_cutoff`), which the weak compressibility adds.
 ``summary.json`` holds them as ``cd``, ``cl``, ``dp`` (and ``st``, ``la``)
 with ``run_errors`` against the references.
 """
@@ -97,7 +104,7 @@ from ..errors import ConfigurationError
 from ..forces import SurfaceQuadrature
 from ..geometry import Circle, Domain, Rectangle
 from ..simulation import Simulation
-from ..validators import int_at_least, one_of, optional_positive
+from ..validators import int_at_least, non_negative, one_of, optional_positive
 from .base import CaseSize, LatticeCase, ValidationRun
 
 #: Channel length and height, cylinder centre and diameter (m), density and viscosity.
@@ -213,8 +220,18 @@ class DFGCylinderCase(LatticeCase):
         fixed points, where no particle disorder damps it, c_D oscillated by ±7 % with
         0.2 s and by under 1 % with 1 s.
     diffusion:
-        ``δ`` of the density diffusion added to the density scheme (None: the preset's;
-        0 for none; see :func:`~pysph_lite.density.builtin.diffusion_term`).
+        ``δ`` of the density diffusion added to the density scheme (None: the preset's
+        for 2D-1, 0.05 for 2D-2, where it halves the particle-scale pressure noise next
+        to the cylinder; 0 for none; see :func:`~pysph_lite.density.builtin.diffusion_term`).
+    p_background:
+        Background pressure ``p_b`` of the equation of state, which the outlet also holds
+        as its reference pressure, Pa (None: 0 for 2D-1; 5 Pa for 2D-2, twice the
+        benchmark's Δp). It shifts the pressure without changing its gradient, the
+        force on the closed cylinder or Δp, and keeps it positive where the flow is
+        fastest and in the wake: there the symmetric pressure term of eq. (12) with
+        ``p < 0`` pulls particles together and towards the wall (the tensile instability),
+        and with ``p_b = 0`` a run at D/Δ = 10 left the density band at t = 2.30 s
+        (docs/open_boundaries.md).
     cylinder_fit:
         Radius of the cylinder wall's fit in kernel supports (None: 1.5 with moving
         particles, whose noise a narrower fit amplifies; 1 on fixed points, which carry no
@@ -252,6 +269,8 @@ class DFGCylinderCase(LatticeCase):
     relaxation: float | None = attrs.field(default=None, validator=optional_positive)
     diffusion: float | None = attrs.field(default=None, validator=attrs.validators.optional(
         attrs.validators.and_(attrs.validators.instance_of((int, float)), _non_negative)))
+    p_background: float | None = attrs.field(default=None, validator=attrs.validators.optional(
+        non_negative))
     cylinder_fit: float | None = attrs.field(default=None, validator=optional_positive)
     kernel: str | None = None
     h_factor: float | None = attrs.field(default=None, validator=optional_positive)
@@ -342,6 +361,29 @@ class DFGCylinderCase(LatticeCase):
         return 1.0 if self.fixed_points else 0.2
 
     @property
+    def low_pass_cutoff(self) -> float:
+        """Cut-off of the low-pass filter of 2D-2's force series, Hz: half the frequency
+        ``c/(2H)`` of the channel's first transverse acoustic mode (13.7 Hz at the default
+        c), far above the shedding's lift (about 3 Hz), drag (6 Hz) and the lift's third
+        harmonic (9 Hz)."""
+        return 0.25 * self.sound_speed / HEIGHT
+
+    @property
+    def density_diffusion(self) -> float:
+        """The density diffusion's δ in force (``diffusion``)."""
+        if self.diffusion is not None:
+            return float(self.diffusion)
+        return 0.05 if self.benchmark == "2D-2" else float(self.choice("diffusion"))
+
+    @property
+    def background_pressure(self) -> float:
+        """The equation of state's ``p_b`` and the outlet's reference pressure, Pa
+        (``p_background``)."""
+        if self.p_background is not None:
+            return float(self.p_background)
+        return 5.0 if self.benchmark == "2D-2" else 0.0
+
+    @property
     def cylinder_fit_radius(self) -> float:
         """The cylinder wall's fit radius in force, kernel supports (``cylinder_fit``)."""
         if self.cylinder_fit is not None:
@@ -425,14 +467,17 @@ class DFGCylinderCase(LatticeCase):
         ends = [VelocityInlet(inlet, (0.0, 0.0), (1.0, 0.0), lb, lag=self.lag,
                               profile=self.profile_function()),
                 NonReflectingOutlet(outlet, (LENGTH, 0.0), (-1.0, 0.0), lb, lag=self.lag,
-                                    pressure=0.0, relaxation=tau)]
+                                    pressure=self.background_pressure, relaxation=tau)]
         c = self.sound_speed
+        eos_options: dict[str, float] = {"c": c, "rho0": RHO}
+        if self.background_pressure:
+            eos_options["p_background"] = self.background_pressure
         shifting = self.choice("shifting")
         kwargs: dict[str, Any] = {
             "particles": particles,
             "kernel": self.kernel_of_run(),
             "h": self.smoothing_length(),
-            "eos": registry.create("eos", self.choice("eos"), c=c, rho0=RHO),
+            "eos": registry.create("eos", self.choice("eos"), **eos_options),
             "density": self._density(),
             "viscosity": registry.create("viscosity", self.choice("viscosity"), mu=NU * RHO),
             "boundaries": [*ends, *walls],
@@ -448,7 +493,7 @@ class DFGCylinderCase(LatticeCase):
         return kwargs
 
     def _density(self) -> Any:
-        delta = self.choice("diffusion")
+        delta = self.density_diffusion
         name = self.choice("density")
         if delta:
             return registry.create("density", name, diffusion=float(delta))
@@ -479,12 +524,11 @@ class DFGCylinderCase(LatticeCase):
         :data:`BALANCE_BOX`: ``F = ∮ (σ·n - ρ u (u·n)) dS`` over the rectangle (``n`` out of
         it, ``σ = -p I + μ (∇u + ∇uᵀ)``), with ``p``, ``u`` and ``∇u`` fitted at midpoint
         quadrature points of its sides, less the rate of change ``d/dt ∫ ρ u dV`` of the
-        momentum inside. That rate is known where the particles stay in place (the Eulerian
-        frame, ``fixed_points``): there the latest evaluation's acceleration is the local
-        ``∂v/∂t``, summed as ``Σ w_a m_a ∂v_a/∂t`` over the fluid particles, ``w_a`` the
-        part of particle a's lattice cell inside the box. With moving particles it is left
-        out: exact for a steady flow, and for 2D-1 its mean over the averaging window is
-        the change of that momentum over the window divided by its length."""
+        momentum inside (:meth:`box_momentum_rate`), from the latest evaluation's
+        acceleration: on fixed points summed over the particles, with moving particles
+        fitted as the local ``∂u/∂t`` inside the box. Without that rate the balance holds
+        for a steady flow only; in the shedding of 2D-2 the box's momentum changes by as
+        much as the lift."""
         x0, x1, y0, y1 = BALANCE_BOX
         corners = np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
         outward = np.array([(0.0, -1.0), (1.0, 0.0), (0.0, 1.0), (-1.0, 0.0)])
@@ -515,27 +559,52 @@ class DFGCylinderCase(LatticeCase):
         traction = -pressure[:, None] * N + mu * np.einsum("mac,ma->mc", strain, N)
         flux = RHO * u * np.einsum("ma,ma->m", u, N)[:, None]
         force = ((traction - flux) * Wq[:, None]).sum(axis=0)
-        if getattr(sim.shifting, "fixed_points", False):
-            force -= self.box_momentum_rate(sim)
-        return force
+        return force - self.box_momentum_rate(sim)
 
     def box_momentum_rate(self, sim: Simulation) -> np.ndarray:
-        """``Σ w_a m_a a_a`` over the fluid particles, N/m: ``w_a`` the fraction of particle
-        a's lattice cell (side Δ) inside :data:`BALANCE_BOX`, ``a_a`` the acceleration of the
-        latest force evaluation (``∂v/∂t`` for fixed particles)."""
+        """``d/dt ∫ ρ u dV`` over the fluid in :data:`BALANCE_BOX`, N/m, at the latest
+        evaluation.
+
+        * On fixed points: ``Σ w_a m_a a_a`` over the fluid particles, ``w_a`` the fraction
+          of particle a's lattice cell (side Δ) inside the box, ``a_a`` the latest
+          acceleration (there the local ``∂v/∂t``).
+        * With moving particles the box is not a set of particles: the local rate
+          ``∂u/∂t = a - (ẋ·∇) u`` (``a`` the rate of ``v`` along the path, which moves with
+          the drift velocity ``ẋ``, shift included) is fitted at the centres of the
+          lattice cells of the box outside the cylinder and summed, times the fitted ρ and
+          the cell area. The ``u ∂ρ/∂t`` part is left out: it is of the order of the
+          Mach number squared.
+        """
         p = sim.particles
         a = sim.model.latest_acceleration
         if a.shape != p.v.shape:
             return np.zeros(p.dim)
         fl = np.flatnonzero(p.fluid)
         x0, x1, y0, y1 = BALANCE_BOX
-        half = 0.5 * self.spacing
-        w = np.ones(fl.size)
-        for k, (lo, hi) in enumerate(((x0, x1), (y0, y1))):
-            xk = p.x[fl, k]
-            w *= np.clip(np.minimum(xk + half, hi) - np.maximum(xk - half, lo), 0.0, None)
-        w /= self.spacing**2
-        return (w * p.m[fl]) @ a[fl]
+        dx = self.spacing
+        if getattr(sim.shifting, "fixed_points", False):
+            half = 0.5 * dx
+            w = np.ones(fl.size)
+            for k, (lo, hi) in enumerate(((x0, x1), (y0, y1))):
+                xk = p.x[fl, k]
+                w *= np.clip(np.minimum(xk + half, hi) - np.maximum(xk - half, lo), 0.0, None)
+            w /= dx**2
+            return (w * p.m[fl]) @ a[fl]
+        from ..sampling import fit_at
+
+        gx, gy = np.meshgrid(np.arange(x0 + 0.5 * dx, x1, dx), np.arange(y0 + 0.5 * dx, y1, dx))
+        cells = np.column_stack([gx.ravel(), gy.ravel()])
+        cells = cells[np.linalg.norm(cells - np.asarray(CENTRE), axis=1) > 0.5 * DIAMETER]
+        d = p.dim
+        xdot = sim.model.latest_drift_velocity
+        fit = fit_at(cells, p.x[fl], np.column_stack([p.v[fl], a[fl], xdot[fl], p.rho[fl]]),
+                     kernel=sim.kernel, h=sim.h, radius=sim.kernel.radius(sim.h))
+        if not fit.ok.all():
+            raise ConfigurationError("dfg: the momentum balance's fit failed inside its box")
+        grad_u = fit.gradient[:, :, :d]  # [m, a, c] = ∂u_c/∂x_a
+        local = fit.value[:, d:2 * d] - np.einsum("ma,mac->mc", fit.value[:, 2 * d:3 * d],
+                                                   grad_u)
+        return (fit.value[:, 3 * d] @ local) * dx**2
 
     def forces(self, sim: Simulation) -> dict[str, np.ndarray]:
         """The traction on the cylinder integrated over its surface (``cylinder``) and the
@@ -618,6 +687,25 @@ class DFGCylinderCase(LatticeCase):
                 errs["la"] = abs(out["la"] / ref["la"] - 1)
             out["run_errors"] = errs
             return out
+        # 2D-2: the momentum balance's force (its rate term included), low-passed below the
+        # channel's acoustic modes; the surface traction's maxima beside it, for comparison
+        bal = self.series(records, forces, body="cylinder_balance")
+        cutoff = self.low_pass_cutoff
+        filtered = t.size > _FILTER_MIN_SAMPLES and cutoff < 0.5 / float(np.median(np.diff(t)))
+        if bal["t"].size == t.size:
+            out.update(cd_surface=float(np.max(s["cd"][win])),
+                       cl_surface=float(np.max(s["cl"][win])))
+            s["cd"], s["cl"] = bal["cd"], bal["cl"]
+        if filtered:
+            for key in ("cd", "cl", "dp"):
+                if np.all(np.isfinite(s[key])):
+                    s[key] = _low_pass(t, s[key], cutoff)
+            # the filter's end effects reach about 2/cutoff into the series: an oscillation
+            # at 27 Hz half the lift's size leaves 0.6 % of the lift's amplitude 0.1 s from
+            # the end, 0.2 % at 2/cutoff (0.15 s)
+            win &= t <= t[-1] - 2.0 / cutoff
+            out["window_s"] = [float(t[win][0]), float(t[win][-1])]
+        out["low_pass_hz"] = cutoff if filtered else None
         tw, cl_w, cd_w, dp_w = t[win], s["cl"][win], s["cd"][win], s["dp"][win]
         cd_max = _peak(tw, cd_w, int(np.argmax(cd_w)))[1]
         cl_max = _peak(tw, cl_w, int(np.argmax(cl_w)))[1]
@@ -628,7 +716,7 @@ class DFGCylinderCase(LatticeCase):
             out["run_errors"] = {"cd_max": abs(cd_max / ref["cd"] - 1),
                                  "cl_max": abs(cl_max / ref["cl"] - 1)}
             return out
-        f = (ups.size - 1) / (ups[-1] - ups[0])
+        f = _dominant_frequency(tw, cl_w, cutoff)
         st = DIAMETER * f / self.U
         # the last maximum of c_L whose half period later is still recorded
         half = 0.5 / f
@@ -683,6 +771,33 @@ class DFGCylinderCase(LatticeCase):
                      "dashed", fontsize=10)
         fig.tight_layout()
         fig.savefig(path)
+
+
+#: Fewer samples than this are not filtered (the forward-backward filter's padding).
+_FILTER_MIN_SAMPLES = 30
+
+
+def _low_pass(t: np.ndarray, f: np.ndarray, cutoff: float) -> np.ndarray:
+    """``f`` sampled at the times ``t`` (evenly spaced), through a fourth-order Butterworth
+    low-pass filter of ``cutoff`` Hz run forwards and backwards (no phase shift)."""
+    from scipy.signal import butter, sosfiltfilt
+
+    fs = 1.0 / float(np.median(np.diff(t)))
+    return sosfiltfilt(butter(4, cutoff, fs=fs, output="sos"), f)
+
+
+def _dominant_frequency(t: np.ndarray, f: np.ndarray, f_max: float) -> float:
+    """The frequency (Hz) below ``f_max`` at which the spectrum of ``f`` (evenly sampled at
+    ``t``, mean removed, Hann window, zero-padded to 2¹⁶ samples: bins of 0.0015 Hz at the
+    reports' 100 Hz) peaks. A noisy signal crosses its mean more often than once per
+    period; its spectrum still peaks at the period's frequency."""
+    dt = float(np.median(np.diff(t)))
+    y = (f - np.mean(f)) * np.hanning(f.size)
+    size = max(1 << 16, f.size)
+    spec = np.abs(np.fft.rfft(y, size))
+    freq = np.fft.rfftfreq(size, dt)
+    spec[(freq <= 0.0) | (freq >= f_max)] = 0.0
+    return float(freq[int(np.argmax(spec))])
 
 
 def _dp_of(profile: dict[str, np.ndarray]) -> float:

@@ -385,6 +385,11 @@ class Model:
         self._ctx = self._ctx_x = None
         if not r.identity:
             self.neighbours.reset()
+            # the latest rates stay readable between steps (latest_acceleration); the next
+            # evaluation overwrites them, or re-sizes every field when the count changed
+            for key in ("a", "u"):
+                if self.fields[key].shape[0] == r.new_index.size:
+                    self.fields[key] = r.rows(self.fields[key])
 
     def set_groups(self, group: np.ndarray | None) -> None:
         """New pair groups (see the class docstring) after a change of the particle set."""
@@ -691,8 +696,15 @@ class Model:
     @property
     def latest_acceleration(self) -> np.ndarray:
         """The acceleration of the latest force evaluation, (N, d), m/s² (zeros before the
-        first; the model's own array, so read it, do not keep it)."""
+        first, and for particles added since; the model's own array, so read it, do not
+        keep it)."""
         return self.fields["a"]
+
+    @property
+    def latest_drift_velocity(self) -> np.ndarray:
+        """The velocity the positions moved with in the latest drift, (N, d), m/s (as
+        :attr:`latest_acceleration`)."""
+        return self.fields["u"]
 
     def drift_velocity(self, state: Particles, t: float) -> np.ndarray:
         """Velocity the positions move with: v + XSPH + shift for the fluid, prescribed for
