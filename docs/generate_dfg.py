@@ -1,14 +1,16 @@
-"""Figures of the DFG section of docs/open_boundaries.md, from the directories of two or more
-runs of ``pysph-lite run dfg --benchmark 2D-1`` (coarse first), the finest one with a snapshot
+"""Figures of the DFG section of docs/open_boundaries.md, from the directories of one or more
+runs of ``pysph-lite run dfg`` of one benchmark (coarse first), the finest one with a snapshot
 at its end time (``--snapshot-times T --fields v,p,rho --formats npz``):
 
     python docs/generate_dfg.py RUN_COARSE RUN_FINE     # writes docs/img/dfg-*.png
     python docs/generate_dfg.py --name dfg-eulerian RUN_COARSE RUN_FINE
+    python docs/generate_dfg.py --name dfg-2d2 RUN      # a 2D-2 run
 
-``dfg-forces.png``: c_D(t) and c_L(t) of the runs, from the momentum balance around the
-cylinder and from the surface traction, with the benchmark's bounds; ``dfg-velocity.png``:
-the speed around the cylinder at the finest run's end, with the recirculation's end marked.
-It prints the table of the section (the summaries' means over the averaging window).
+``NAME-forces.png``: c_D(t) and c_L(t) of the runs, from the momentum balance around the
+cylinder and from the surface traction, with the benchmark's bounds (for 2D-2 through the
+case's low-pass filter); ``NAME-velocity.png``: the speed around the cylinder at the finest
+run's end (for 2D-1 with the recirculation's end marked). It prints the table of the section,
+the benchmark's quantities computed again by the case from the runs' files.
 """
 
 from __future__ import annotations
@@ -20,7 +22,15 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from pysph_lite.cases.dfg import CENTRE, DIAMETER, DFGCylinderCase, _read_forces, reference
+from pysph_lite.cases.dfg import (
+    CENTRE,
+    DIAMETER,
+    DFGCylinderCase,
+    _low_pass,
+    _read_forces,
+    reference,
+    target,
+)
 
 IMG = Path(__file__).parent / "img"
 
@@ -42,22 +52,38 @@ def _running_mean(t: np.ndarray, f: np.ndarray, width: float) -> np.ndarray:
 def forces_figure(runs: list[Path], path: Path) -> None:
     fig = Figure(figsize=(9.0, 3.4), dpi=80)
     a1, a2 = fig.subplots(1, 2)
+    benchmark = _case(runs[0]).benchmark
     for k, run in enumerate(runs):
         case = _case(run)
         rows = _read_forces(run / "forces.csv")
         bal = case.series([], rows, body="cylinder_balance")
         sur = case.series([], rows, body="cylinder")
-        a1.plot(bal["t"], bal["cd"], "-", color=f"C{k}", lw=0.7,
-                label=f"D/Δ = {case.n}, momentum balance")
-        a1.plot(sur["t"], _running_mean(sur["t"], sur["cd"], 0.25), ":", color=f"C{k}",
-                lw=1.0, label=f"D/Δ = {case.n}, surface traction (0.25 s mean)")
-        a2.plot(bal["t"], _running_mean(bal["t"], bal["cl"], 0.5), "-", color=f"C{k}", lw=0.9,
-                label=f"D/Δ = {case.n}, momentum balance")
-        a2.plot(sur["t"], _running_mean(sur["t"], sur["cl"], 0.5), ":", color=f"C{k}", lw=1.0,
-                label=f"D/Δ = {case.n}, surface traction")
-    ref = reference()["2D-1"]
-    for ax, q, name, lim in ((a1, "cd", "$c_D$", (0, 16)),
-                             (a2, "cl", "$c_L$, 0.5 s running mean", (-0.3, 0.3))):
+        if benchmark == "2D-2":  # the series the benchmark's quantities are taken from
+            cut = case.low_pass_cutoff
+            for s_ in (bal, sur):
+                s_["cd"], s_["cl"] = (_low_pass(s_["t"], s_[q], cut) for q in ("cd", "cl"))
+            curves = ((a1, "cd", bal, "-", None), (a1, "cd", sur, ":", None),
+                      (a2, "cl", bal, "-", None), (a2, "cl", sur, ":", None))
+        else:
+            curves = ((a1, "cd", bal, "-", None), (a1, "cd", sur, ":", 0.25),
+                      (a2, "cl", bal, "-", 0.5), (a2, "cl", sur, ":", 0.5))
+        for ax, q, s_, ls, width in curves:
+            y = s_[q] if width is None else _running_mean(s_["t"], s_[q], width)
+            what = "momentum balance" if s_ is bal else "surface traction"
+            if width is not None and ax is a1:
+                what += f" ({width:g} s mean)"
+            ax.plot(s_["t"], y, ls, color=f"C{k}", lw=0.7 if ls == "-" else 1.0,
+                    label=f"D/Δ = {case.n}, {what}")
+    ref = reference()[benchmark]
+    if benchmark == "2D-2":
+        cut = _case(runs[0]).low_pass_cutoff
+        axes = ((a1, "cd", f"$c_D$, low-passed at {cut:.1f} Hz", (0, 8)),
+                (a2, "cl", f"$c_L$, low-passed at {cut:.1f} Hz", (-3, 3)))
+        title = "DFG 2D-2 (Re = 100): benchmark bounds of the maxima dashed"
+    else:
+        axes = ((a1, "cd", "$c_D$", (0, 16)), (a2, "cl", "$c_L$, 0.5 s running mean", (-0.3, 0.3)))
+        title = "DFG 2D-1 (Re = 20): benchmark bounds dashed"
+    for ax, q, name, lim in axes:
         for key in ("lower", "upper"):
             ax.axhline(float(ref[q][key]), color="k", lw=0.6, ls="--")
         ax.set_ylim(*lim)
@@ -66,7 +92,7 @@ def forces_figure(runs: list[Path], path: Path) -> None:
         ax.grid(alpha=0.3)
     a1.legend(fontsize=7, loc="upper right")
     a2.legend(fontsize=7, loc="lower right")
-    fig.suptitle("DFG 2D-1 (Re = 20): benchmark bounds dashed", fontsize=10)
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
 
@@ -124,14 +150,28 @@ def _records(run: Path) -> list[dict]:
 def table(runs: list[Path]) -> None:
     """The benchmark's quantities of each run, computed again by the case from the run's
     files (so with this version's averaging window)."""
+    rows = []
+    for run in runs:
+        summary = json.loads((run / "summary.json").read_text())
+        s = _case(run).results(_records(run), _read_forces(run / "forces.csv"))
+        s.update({k: summary[k] for k in ("n_fluid", "n_wall", "wall_time_s", "steps")})
+        rows.append(s)
+    if rows[0]["benchmark"] == "2D-2":
+        print("| D/Δ | particles | steps | wall time (s) | St | err | c_D max | err | c_D mean "
+              "| c_L max | err | Δp (t₀ + 1/2f) | err | c_D max, surface |")
+        print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for s in rows:
+            e = {q: 100 * (s[q] / target("2D-2", q) - 1) for q in ("st", "cd", "cl", "dp")}
+            print(f"| {s['resolution']} | {s['n_fluid'] + s['n_wall']} | {s['steps']} | "
+                  f"{s['wall_time_s']:.0f} | {s['st']:.4f} | {e['st']:+.1f} % | "
+                  f"{s['cd']:.3f} | {e['cd']:+.1f} % | {s['cd_mean']:.3f} | "
+                  f"{s['cl']:.3f} | {e['cl']:+.1f} % | {s['dp']:.3f} | {e['dp']:+.0f} % | "
+                  f"{s['cd_surface']:.2f} |")
+        return
     print("| D/Δ | particles | steps | wall time (s) | c_D | err | c_D surface | c_L | err "
           "| Δp | err | L_a | err |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for run in runs:
-        summary = json.loads((run / "summary.json").read_text())
-        case = _case(run)
-        s = case.results(_records(run), _read_forces(run / "forces.csv"))
-        s.update({k: summary[k] for k in ("n_fluid", "n_wall", "wall_time_s", "steps")})
+    for s in rows:
         e = s["run_errors"]
         n = s["n_fluid"] + s["n_wall"]
         print(f"| {s['resolution']} | {n} | {s['steps']} | {s['wall_time_s']:.0f} | "
@@ -145,7 +185,7 @@ def main(argv: list[str]) -> None:
     name = "dfg"
     if argv[:1] == ["--name"] and len(argv) > 1:
         name, argv = argv[1], argv[2:]
-    if len(argv) < 2:
+    if not argv:
         raise SystemExit("usage: python docs/generate_dfg.py [--name NAME] RUN_COARSE ... RUN_FINE")
     runs = [Path(a) for a in argv]
     IMG.mkdir(exist_ok=True)
