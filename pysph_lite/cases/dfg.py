@@ -227,10 +227,11 @@ class DFGCylinderCase(LatticeCase):
         Background pressure ``p_b`` of the equation of state, which the outlet also holds
         as its reference pressure, Pa (None: 0 for 2D-1; 5 Pa for 2D-2, twice the
         benchmark's Δp). It shifts the pressure without changing its gradient, the
-        force on the closed cylinder or Δp, and keeps it positive where the flow is
-        fastest and in the wake: there the symmetric pressure term of eq. (12) with
-        ``p < 0`` pulls particles together and towards the wall (the tensile instability),
-        and with ``p_b = 0`` a run at D/Δ = 10 left the density band at t = 2.30 s
+        force on the closed cylinder or Δp, and raises it where the flow is fastest and
+        in the wake: there the symmetric pressure term of eq. (12) with ``p < 0`` pulls
+        particles together and towards the wall (the tensile instability), and with
+        ``p_b = 0`` a run at D/Δ = 10 left the density band at t = 2.30 s, with 5 Pa
+        at 5.02 s, and with 5 Pa and the density diffusion it ran to its end
         (docs/open_boundaries.md).
     cylinder_fit:
         Radius of the cylinder wall's fit in kernel supports (None: 1.5 with moving
