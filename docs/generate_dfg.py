@@ -36,9 +36,11 @@ IMG = Path(__file__).parent / "img"
 
 
 def _case(run: Path) -> DFGCylinderCase:
-    s = json.loads((run / "summary.json").read_text())
-    return DFGCylinderCase(benchmark=s["benchmark"], n=int(s["resolution"]),
-                           preset=s.get("preset", "default"))
+    """The run's case, with the parameters it was run with (its ``config.resolved.toml``)."""
+    from pysph_lite.config import tomllib
+
+    case = tomllib.loads((run / "config.resolved.toml").read_text())["case"]
+    return DFGCylinderCase(preset=case.get("preset", "default"), **case.get("parameters", {}))
 
 
 def _running_mean(t: np.ndarray, f: np.ndarray, width: float) -> np.ndarray:
