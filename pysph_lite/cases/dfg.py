@@ -180,10 +180,7 @@ def _peak(t: np.ndarray, f: np.ndarray, k: int) -> tuple[float, float]:
     return float(t[k]), float(f[k])
 
 
-def _non_negative(inst: Any, attr: Any, value: Any) -> None:
-    if not (math.isfinite(value) and value >= 0):
-        raise ConfigurationError(f"{type(inst).__name__}.{attr.name} must be >= 0, got {value!r}")
-
+_optional_non_negative = attrs.validators.optional(non_negative)
 
 
 @attrs.frozen
@@ -264,14 +261,11 @@ class DFGCylinderCase(LatticeCase):
     benchmark: str = attrs.field(default="2D-1", validator=one_of(tuple(U_MAX)))
     n: int = attrs.field(default=20, validator=int_at_least(10))
     c: float | None = attrs.field(default=None, validator=optional_positive)
-    ramp: float | None = attrs.field(default=None, validator=attrs.validators.optional(
-        attrs.validators.and_(attrs.validators.instance_of((int, float)), _non_negative)))
+    ramp: float | None = attrs.field(default=None, validator=_optional_non_negative)
     window: float | None = attrs.field(default=None, validator=optional_positive)
     relaxation: float | None = attrs.field(default=None, validator=optional_positive)
-    diffusion: float | None = attrs.field(default=None, validator=attrs.validators.optional(
-        attrs.validators.and_(attrs.validators.instance_of((int, float)), _non_negative)))
-    p_background: float | None = attrs.field(default=None, validator=attrs.validators.optional(
-        non_negative))
+    diffusion: float | None = attrs.field(default=None, validator=_optional_non_negative)
+    p_background: float | None = attrs.field(default=None, validator=_optional_non_negative)
     cylinder_fit: float | None = attrs.field(default=None, validator=optional_positive)
     kernel: str | None = None
     h_factor: float | None = attrs.field(default=None, validator=optional_positive)
