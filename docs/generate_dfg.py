@@ -5,12 +5,15 @@ at its end time (``--snapshot-times T --fields v,p,rho --formats npz``):
     python docs/generate_dfg.py RUN_COARSE RUN_FINE     # writes docs/img/dfg-*.png
     python docs/generate_dfg.py --name dfg-eulerian RUN_COARSE RUN_FINE
     python docs/generate_dfg.py --name dfg-2d2 RUN      # a 2D-2 run
+    python docs/generate_dfg.py --until 8 RUN ...       # the runs' files up to t = 8 s
 
 ``NAME-forces.png``: c_D(t) and c_L(t) of the runs, from the momentum balance around the
 cylinder and from the surface traction, with the benchmark's bounds (for 2D-2 through the
 case's low-pass filter); ``NAME-velocity.png``: the speed around the cylinder at the finest
 run's end (for 2D-1 with the recirculation's end marked). It prints the table of the section,
-the benchmark's quantities computed again by the case from the runs' files.
+the benchmark's quantities computed again by the case from the runs' files. With
+``--until T`` only the files' times up to T are used: what a run that ended at T would have
+written (a longer run's first T seconds are that run, step for step).
 """
 
 from __future__ import annotations
@@ -33,6 +36,13 @@ from pysph_lite.cases.dfg import (
 )
 
 IMG = Path(__file__).parent / "img"
+#: The latest time of the runs' files to use (s), from ``--until``.
+UNTIL = float("inf")
+
+
+def _forces(run: Path) -> list[tuple]:
+    """The run's forces.csv rows up to :data:`UNTIL`."""
+    return [r for r in _read_forces(run / "forces.csv") if r[0] <= UNTIL]
 
 
 def _case(run: Path) -> DFGCylinderCase:
@@ -57,7 +67,7 @@ def forces_figure(runs: list[Path], path: Path) -> None:
     benchmark = _case(runs[0]).benchmark
     for k, run in enumerate(runs):
         case = _case(run)
-        rows = _read_forces(run / "forces.csv")
+        rows = _forces(run)
         bal = case.series([], rows, body="cylinder_balance")
         sur = case.series([], rows, body="cylinder")
         if benchmark == "2D-2":  # the series the benchmark's quantities are taken from
@@ -101,7 +111,7 @@ def forces_figure(runs: list[Path], path: Path) -> None:
 
 def velocity_figure(run: Path, path: Path) -> None:
     index = json.loads((run / "snapshots" / "index.json").read_text())
-    last = index["snapshots"][-1]
+    last = [snap for snap in index["snapshots"] if snap["t"] <= UNTIL][-1]
     snap = np.load(run / last["files"][0])
     x, v, fluid = snap["x"], snap["v"], snap["fluid"].astype(bool)
     keep = fluid & (x[:, 0] < 0.95)
@@ -146,7 +156,7 @@ def _records(run: Path) -> list[dict]:
             for key, val in row.items():
                 prof.setdefault(key, []).append(float(val))
     return [{"t": t, "profile": {k: np.array(v) for k, v in prof.items()}}
-            for t, prof in sorted(by_t.items())]
+            for t, prof in sorted(by_t.items()) if t <= UNTIL]
 
 
 def table(runs: list[Path]) -> None:
@@ -155,7 +165,7 @@ def table(runs: list[Path]) -> None:
     rows = []
     for run in runs:
         summary = json.loads((run / "summary.json").read_text())
-        s = _case(run).results(_records(run), _read_forces(run / "forces.csv"))
+        s = _case(run).results(_records(run), _forces(run))
         s.update({k: summary[k] for k in ("n_fluid", "n_wall", "wall_time_s", "steps")})
         rows.append(s)
     if rows[0]["benchmark"] == "2D-2":
@@ -184,11 +194,17 @@ def table(runs: list[Path]) -> None:
 
 
 def main(argv: list[str]) -> None:
+    global UNTIL
     name = "dfg"
-    if argv[:1] == ["--name"] and len(argv) > 1:
-        name, argv = argv[1], argv[2:]
+    while argv[:1] in (["--name"], ["--until"]) and len(argv) > 1:
+        if argv[0] == "--name":
+            name = argv[1]
+        else:
+            UNTIL = float(argv[1])
+        argv = argv[2:]
     if not argv:
-        raise SystemExit("usage: python docs/generate_dfg.py [--name NAME] RUN_COARSE ... RUN_FINE")
+        raise SystemExit("usage: python docs/generate_dfg.py [--name NAME] [--until T] "
+                         "RUN_COARSE ... RUN_FINE")
     runs = [Path(a) for a in argv]
     IMG.mkdir(exist_ok=True)
     forces_figure(runs, IMG / f"{name}-forces.png")

@@ -334,9 +334,11 @@ def test_an_inlet_deletes_fluid_pushed_back_into_its_lattice():
 
 
 
-def _uniform_stream(n: int = 40, ny: int = 8, shifting: object = None) -> sl.Simulation:
+def _uniform_stream(n: int = 40, ny: int = 8, shifting: object = None,
+                    outlet: type = PressureBoundary) -> sl.Simulation:
     """A uniform stream ``U = 0.1`` m/s along the strip [0, 1] m (periodic across), from a
-    velocity inlet to an outlet held at ``p = 0``; c = 1 m/s, ρ0 = 1 kg/m³, no force."""
+    velocity inlet to an outlet (of class ``outlet``) held at ``p = 0``; c = 1 m/s,
+    ρ0 = 1 kg/m³, no force."""
     from pysph_lite.boundaries.periodic import PeriodicBoundary
     from pysph_lite.registry import create
     from pysph_lite.testing.flows import strip_lattice
@@ -350,8 +352,8 @@ def _uniform_stream(n: int = 40, ny: int = 8, shifting: object = None) -> sl.Sim
     left, right = np.flatnonzero(x[:, 0] < 0), np.flatnonzero(x[:, 0] > L)
     bcs = [VelocityInlet(left, (0.0, 0.0), (1.0, 0.0), nb * d, lag=0.25 * d,
                          profile=(U, 0.0)),
-           PressureBoundary(right, (L, 0.0), (-1.0, 0.0), nb * d, lag=0.25 * d,
-                            pressure=0.0, feeds=False),
+           outlet(right, (L, 0.0), (-1.0, 0.0), nb * d, lag=0.25 * d, pressure=0.0,
+                  feeds=False),
            PeriodicBoundary(1, 0.0, ny * d)]
     return sl.Simulation(
         particles=parts, kernel=k, h=d, eos=create("eos", "linear", c=c, rho0=rho0),
@@ -378,6 +380,59 @@ def test_open_boundaries_keep_their_points_in_the_eulerian_frame():
     f = p.fluid
     assert np.max(np.abs(p.v[f] - [0.1, 0.0])) < 1e-12
     assert np.max(np.abs(p.rho[f] - 1.0)) < 1e-12
+
+
+def test_the_outlets_buffer_drifts_with_the_fluid_not_with_its_characteristic():
+    # A uniform stream at a pressure P1 above the outlet's reference: the characteristic
+    # then gives the buffer u_b = U + P1/(2 Z) (Z = ρ0 c = 1), 5 % faster than the fluid
+    # that fills it. A buffer that moved with u_b would drain by that much; next to a wall,
+    # where the fluid is slow, such a difference emptied the buffer's rows. It must move
+    # with the fluid's normal velocity, U (exact for a uniform field, to round-off), and
+    # carry u_b in its velocity for the fluid's sums.
+    sim = _uniform_stream(outlet=NonReflectingOutlet)
+    P1, U = 0.01, 0.1
+    p = sim.particles
+    p.rho[p.fluid] += P1                              # c = 1: ρ - ρ0 = p/c²
+    outlet = sim.boundaries[1]
+    u = sim.drift_velocity()
+    own = outlet.indices
+    assert own.size == 4 * 8                         # four columns of eight
+    np.testing.assert_allclose(u[own], np.tile([U, 0.0], (own.size, 1)), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(p.v[own, 0], U + 0.5 * P1, rtol=0, atol=1e-9)
+
+
+def test_restart_with_a_nonreflecting_outlet_is_bit_identical():
+    # The stream of the test above, 0.01 Pa over the outlet's reference, so that the outlet's
+    # drift (the fluid's velocity) and its carried velocity (the characteristic's) differ,
+    # run while columns cross both faces; restarts from the steps around the first exchange
+    # must end bit for bit where the uninterrupted run ends.
+    def build() -> sl.Simulation:
+        sim = _uniform_stream(n=20, ny=8, outlet=NonReflectingOutlet)
+        p = sim.particles
+        p.rho[p.fluid] += 0.01
+        return sim
+
+    t_end = 0.4
+    ref = build()
+    saved: dict[int, dict] = {}
+    exchanged: list[int] = []
+
+    def observe(s: sl.Simulation) -> None:
+        saved[s.step_count] = s.state_dict()
+        if s.ledger is not None and s.ledger.exchanges > len(exchanged):
+            exchanged.append(s.step_count)
+
+    ref.run(t_end, step_observers=[observe])
+    final = ref.state_dict()
+    assert len(exchanged) >= 2, "the run must exchange particles"
+    for k in sorted({exchanged[0] - 1, exchanged[0], exchanged[0] + 1}):
+        sim = build()
+        sim.load_state_dict(saved[k])
+        sim.run(t_end)
+        out = sim.state_dict()
+        assert out.keys() == final.keys()
+        for key in final:
+            assert np.array_equal(out[key], final[key], equal_nan=True), (k, key)
 
 
 def test_released_inlet_particles_enter_with_the_flows_density():

@@ -31,6 +31,11 @@ least-squares fit of :mod:`pysph_lite.sampling` over the fluid particles
 within the kernel support (linear where too few, a kernel average where
 fewer still).
 
+A buffer moves with the velocity it carries (an inlet's prescribed one, a pressure
+boundary's normal part of the fluid's), except a :class:`NonReflectingOutlet`'s, which
+moves with the fluid's normal velocity at its sample points, the speed at which the fluid
+that crosses the face fills it.
+
 Particles cross the face both ways (:meth:`OpenBoundary.exchange`, between
 steps):
 
@@ -596,6 +601,9 @@ class NonReflectingOutlet(OpenBoundary):
     _nearest: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
     _state: tuple[np.ndarray, np.ndarray] | None = attrs.field(default=None, init=False,
                                                                repr=False)
+    #: The buffer's drift velocity from the latest :meth:`set_velocity` (see
+    #: :meth:`drift_velocity`).
+    _drift: np.ndarray | None = attrs.field(default=None, init=False, repr=False)
 
     def prepare(self, particles: Particles) -> None:
         super().prepare(particles)
@@ -681,7 +689,33 @@ class NonReflectingOutlet(OpenBoundary):
     def buffer_velocity(self, ctx: Evaluation) -> np.ndarray:
         vb, pb = self._characteristic(ctx)
         self._state = (vb, pb)
+        self._drift = self._fluid_drift(ctx.particles, vb)
         return vb
+
+    def _fluid_drift(self, p: Particles, vb: np.ndarray) -> np.ndarray:
+        """The fluid's velocity along the normal at the sample points (the characteristic's
+        ``vb`` where no fluid is in reach), (M, d), m/s."""
+        vf, found = self.fluid_values(p.v)
+        un = np.where(found, vf @ self.normal, vb @ self.normal)
+        return np.outer(un, self.normal)
+
+    def drift_velocity(self, particles: Particles) -> tuple[np.ndarray, np.ndarray] | None:
+        """The buffer's particles move with the fluid's normal velocity at their sample
+        points, not with the characteristic's ``u_b``: the buffer is filled by the fluid that
+        crosses the face at the fluid's speed, and ``u_b`` differs from it by
+        ``(p_f - p_ref)/(2 Z)`` and by half the departure from the running mean. Next to a
+        wall, where the fluid is slow, that difference is of the fluid's own speed, and a
+        buffer moving with ``u_b`` emptied its row next to the wall (then a fluid particle
+        at the corner of the face and the wall went through the wall: DFG 2D-2 at
+        D/Δ = 10, t = 12.3 s, docs/open_boundaries.md). Along the normal only, so that no
+        buffer particle is carried into a wall."""
+        if not self.indices.size:
+            return None
+        u = self._drift
+        if u is None or u.shape != (self.indices.size, particles.dim):
+            v = self._latest_velocity(particles)
+            u = np.outer(v @ self.normal, self.normal)
+        return self.indices, u.copy()
 
     def buffer_pressure(self, ctx: Evaluation) -> np.ndarray:
         if self._state is None or self._state[1].shape != self.indices.shape:
@@ -692,6 +726,7 @@ class NonReflectingOutlet(OpenBoundary):
         super().renumber(r, particles, added)
         self._state = None
         self._nearest = None
+        self._drift = None
 
     def state_dict(self) -> dict[str, np.ndarray]:
         out = super().state_dict()
@@ -704,6 +739,7 @@ class NonReflectingOutlet(OpenBoundary):
         self._mean = np.array(data["mean"], dtype=float) if "mean" in data else None
         self._state = None
         self._nearest = None
+        self._drift = None  # from the first evaluation after the restart, before any drift
 
 
 
