@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -158,16 +159,11 @@ def test_a_pressure_pulse_leaves_through_the_nonreflecting_outlet():
     assert coeff["nonreflecting"] < 0.1, coeff
 
 
-def test_restart_is_bit_identical_while_particles_cross():
-    def assert_same(a: dict, b: dict) -> None:
-        assert a.keys() == b.keys()
-        for key in a:
-            assert np.asarray(a[key]).dtype == np.asarray(b[key]).dtype, key
-            assert np.array_equal(a[key], b[key], equal_nan=True), key
-
-    case = OpenPoiseuilleCase(**FAST)
-    t_end = 0.08
-    ref = case.build()
+def _assert_restarts_bit_identical(build: Any, t_end: float) -> None:
+    """Run ``build()`` to ``t_end`` while particles cross, then restart it from the step before
+    the first exchange, the step that made it and the step after the last one: each restart
+    must end bit for bit where the uninterrupted run ends."""
+    ref = build()
     saved: dict[int, dict] = {}
     exchanged: list[int] = []
 
@@ -179,14 +175,19 @@ def test_restart_is_bit_identical_while_particles_cross():
     ref.run(t_end, step_observers=[observe])
     final = ref.state_dict()
     assert len(exchanged) >= 2 and ref.ledger.n_in > 0, "the run must exchange particles"
-    # restart from the step before the first exchange, the step that made it, and the step
-    # after the last one
-    picks = sorted({exchanged[0] - 1, exchanged[0], exchanged[-1] + 1})
-    for k in picks:
-        sim = case.build()
+    for k in sorted({exchanged[0] - 1, exchanged[0], exchanged[-1] + 1}):
+        sim = build()
         sim.load_state_dict(saved[k])
         sim.run(t_end)
-        assert_same(final, sim.state_dict())
+        out = sim.state_dict()
+        assert out.keys() == final.keys()
+        for key in final:
+            assert np.asarray(out[key]).dtype == np.asarray(final[key]).dtype, key
+            assert np.array_equal(out[key], final[key], equal_nan=True), (k, key)
+
+
+def test_restart_is_bit_identical_while_particles_cross():
+    _assert_restarts_bit_identical(OpenPoiseuilleCase(**FAST).build, 0.08)
 
 
 @pytest.mark.parametrize(("benchmark", "preset", "t_end"),
@@ -403,36 +404,14 @@ def test_the_outlets_buffer_drifts_with_the_fluid_not_with_its_characteristic():
 
 def test_restart_with_a_nonreflecting_outlet_is_bit_identical():
     # The stream of the test above, 0.01 Pa over the outlet's reference, so that the outlet's
-    # drift (the fluid's velocity) and its carried velocity (the characteristic's) differ,
-    # run while columns cross both faces; restarts from the steps around the first exchange
-    # must end bit for bit where the uninterrupted run ends.
+    # drift (the fluid's velocity) and its carried velocity (the characteristic's) differ.
     def build() -> sl.Simulation:
-        sim = _uniform_stream(n=20, ny=8, outlet=NonReflectingOutlet)
+        sim = _uniform_stream(n=20, outlet=NonReflectingOutlet)
         p = sim.particles
         p.rho[p.fluid] += 0.01
         return sim
 
-    t_end = 0.4
-    ref = build()
-    saved: dict[int, dict] = {}
-    exchanged: list[int] = []
-
-    def observe(s: sl.Simulation) -> None:
-        saved[s.step_count] = s.state_dict()
-        if s.ledger is not None and s.ledger.exchanges > len(exchanged):
-            exchanged.append(s.step_count)
-
-    ref.run(t_end, step_observers=[observe])
-    final = ref.state_dict()
-    assert len(exchanged) >= 2, "the run must exchange particles"
-    for k in sorted({exchanged[0] - 1, exchanged[0], exchanged[0] + 1}):
-        sim = build()
-        sim.load_state_dict(saved[k])
-        sim.run(t_end)
-        out = sim.state_dict()
-        assert out.keys() == final.keys()
-        for key in final:
-            assert np.array_equal(out[key], final[key], equal_nan=True), (k, key)
+    _assert_restarts_bit_identical(build, 0.4)
 
 
 def test_released_inlet_particles_enter_with_the_flows_density():
