@@ -36,13 +36,11 @@ from pysph_lite.cases.dfg import (
 )
 
 IMG = Path(__file__).parent / "img"
-#: The latest time of the runs' files to use (s), from ``--until``.
-UNTIL = float("inf")
 
 
-def _forces(run: Path) -> list[tuple]:
-    """The run's forces.csv rows up to :data:`UNTIL`."""
-    return [r for r in _read_forces(run / "forces.csv") if r[0] <= UNTIL]
+def _forces(run: Path, until: float) -> list[tuple]:
+    """The run's forces.csv rows up to ``until`` (s)."""
+    return [r for r in _read_forces(run / "forces.csv") if r[0] <= until]
 
 
 def _case(run: Path) -> DFGCylinderCase:
@@ -61,13 +59,13 @@ def _running_mean(t: np.ndarray, f: np.ndarray, width: float) -> np.ndarray:
     return (c[idx] - c[k]) / (idx - k)
 
 
-def forces_figure(runs: list[Path], path: Path) -> None:
+def forces_figure(runs: list[Path], path: Path, until: float) -> None:
     fig = Figure(figsize=(9.0, 3.4), dpi=80)
     a1, a2 = fig.subplots(1, 2)
     benchmark = _case(runs[0]).benchmark
     for k, run in enumerate(runs):
         case = _case(run)
-        rows = _forces(run)
+        rows = _forces(run, until)
         bal = case.series([], rows, body="cylinder_balance")
         sur = case.series([], rows, body="cylinder")
         if benchmark == "2D-2":  # the series the benchmark's quantities are taken from
@@ -109,9 +107,9 @@ def forces_figure(runs: list[Path], path: Path) -> None:
     fig.savefig(path)
 
 
-def velocity_figure(run: Path, path: Path) -> None:
+def velocity_figure(run: Path, path: Path, until: float) -> None:
     index = json.loads((run / "snapshots" / "index.json").read_text())
-    last = [snap for snap in index["snapshots"] if snap["t"] <= UNTIL][-1]
+    last = [snap for snap in index["snapshots"] if snap["t"] <= until][-1]
     snap = np.load(run / last["files"][0])
     x, v, fluid = snap["x"], snap["v"], snap["fluid"].astype(bool)
     keep = fluid & (x[:, 0] < 0.95)
@@ -145,8 +143,8 @@ def velocity_figure(run: Path, path: Path) -> None:
     fig.savefig(path)
 
 
-def _records(run: Path) -> list[dict]:
-    """The report times' profiles of a run, from its profiles.csv."""
+def _records(run: Path, until: float) -> list[dict]:
+    """The report times' profiles of a run up to ``until`` (s), from its profiles.csv."""
     import csv
 
     by_t: dict[float, dict[str, list[float]]] = {}
@@ -156,16 +154,16 @@ def _records(run: Path) -> list[dict]:
             for key, val in row.items():
                 prof.setdefault(key, []).append(float(val))
     return [{"t": t, "profile": {k: np.array(v) for k, v in prof.items()}}
-            for t, prof in sorted(by_t.items()) if t <= UNTIL]
+            for t, prof in sorted(by_t.items()) if t <= until]
 
 
-def table(runs: list[Path]) -> None:
+def table(runs: list[Path], until: float) -> None:
     """The benchmark's quantities of each run, computed again by the case from the run's
     files (so with this version's averaging window)."""
     rows = []
     for run in runs:
         summary = json.loads((run / "summary.json").read_text())
-        s = _case(run).results(_records(run), _forces(run))
+        s = _case(run).results(_records(run, until), _forces(run, until))
         s.update({k: summary[k] for k in ("n_fluid", "n_wall", "wall_time_s", "steps")})
         rows.append(s)
     if rows[0]["benchmark"] == "2D-2":
@@ -194,22 +192,21 @@ def table(runs: list[Path]) -> None:
 
 
 def main(argv: list[str]) -> None:
-    global UNTIL
-    name = "dfg"
+    name, until = "dfg", float("inf")
     while argv[:1] in (["--name"], ["--until"]) and len(argv) > 1:
         if argv[0] == "--name":
             name = argv[1]
         else:
-            UNTIL = float(argv[1])
+            until = float(argv[1])
         argv = argv[2:]
     if not argv:
         raise SystemExit("usage: python docs/generate_dfg.py [--name NAME] [--until T] "
                          "RUN_COARSE ... RUN_FINE")
     runs = [Path(a) for a in argv]
     IMG.mkdir(exist_ok=True)
-    forces_figure(runs, IMG / f"{name}-forces.png")
-    velocity_figure(runs[-1], IMG / f"{name}-velocity.png")
-    table(runs)
+    forces_figure(runs, IMG / f"{name}-forces.png", until)
+    velocity_figure(runs[-1], IMG / f"{name}-velocity.png", until)
+    table(runs, until)
 
 
 if __name__ == "__main__":
