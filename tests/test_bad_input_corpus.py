@@ -154,6 +154,9 @@ CLI_CASES: list[tuple[list[str], str]] = [
     ([*RUN, "--set", "layers=0", "--out", "victim"], "layers must be an integer >= 1"),
     ([*RUN, "--set", "backend=gpu", "--out", "victim"], "backend must be one of"),
     ([*RUN, "--ny", "1", "--out", "victim"], "ny must be an integer >= 3"),
+    (["run", "dfg", "--set", "density=summation", "--set", "diffusion=0.1", "--out",
+      "victim"], "'summation' has none"),
+    (["run", "dfg", "--set", "wall=velocity_inlet", "--out", "victim"], "must name a wall"),
     ([*RUN, "--nx", "0", "--out", "victim"], "nx must be an integer >= 1"),
     # resume and plot arguments
     (["resume", "nowhere"], "no run directory"),

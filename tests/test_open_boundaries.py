@@ -304,6 +304,33 @@ def test_dfg_refuses_fixed_points_for_the_shedding_benchmark():
         DFGCylinderCase(benchmark="2D-2", shifting="eulerian", n=10)
 
 
+def test_dfg_gives_its_preset_values_only_to_components_that_take_them():
+    # Summation density integrates no rate, and p = c²ρ has its own background c²ρ0: 2D-2's
+    # δ = 0.05 and p_b = 5 Pa do not apply to them, the outlet then holds p(ρ0), and a value
+    # that is asked for is refused with the components that take one.
+    from pysph_lite.boundaries.open import NonReflectingOutlet
+    from pysph_lite.cases.dfg import DFGCylinderCase
+    from pysph_lite.density.builtin import SummationDensity
+
+    def outlet_pressure(sim):
+        return [b.pressure for b in sim.boundaries if isinstance(b, NonReflectingOutlet)]
+
+    sim = DFGCylinderCase(benchmark="2D-2", n=10).build()
+    assert sim.density.diffusion == 0.05 and outlet_pressure(sim) == [5.0]
+    case = DFGCylinderCase(benchmark="2D-2", n=10, density="summation", eos="isothermal")
+    assert case.density_diffusion == 0.0 and case.background_pressure == 0.0
+    sim = case.build()
+    assert isinstance(sim.density, SummationDensity)
+    assert outlet_pressure(sim) == [pytest.approx(sim.eos.c**2 * 1.0, rel=1e-14)]
+    with pytest.raises(ConfigurationError,
+                       match=r"diffusion = 0.1 .* density 'summation' has none .*continuity"):
+        DFGCylinderCase(benchmark="2D-2", n=10, density="summation", diffusion=0.1)
+    with pytest.raises(ConfigurationError,
+                       match=r"p_background = 2.0 .* eos 'isothermal' has none .*linear"):
+        DFGCylinderCase(benchmark="2D-2", n=10, eos="isothermal", p_background=2.0)
+    assert DFGCylinderCase(benchmark="2D-2", n=10, density="summation", diffusion=0.0)
+
+
 def test_an_inlet_deletes_fluid_pushed_back_into_its_lattice():
     # Buffer particles at x = -0.5, -1.5 (face x = 0, depth 2); fluid at 0.5, 1.5, and one
     # fluid particle pushed back to x = -0.2: it leaves the run (booked as outflow), while a

@@ -263,11 +263,15 @@ class LatticeCase(Case):
     def __attrs_post_init__(self) -> None:
         super().__attrs_post_init__()
         from .. import registry
+        from ..validators import registered_wall
 
         for key, group in self.component_fields:
             value = getattr(self, key, None)
             if value is not None and not (key == "shifting" and value == "none"):
                 registry.get(group, value)  # names the available ones if unknown
+        if getattr(self, "wall", None) is not None:
+            # a wall is built with indices and a velocity: an inlet or a periodic end is not one
+            registered_wall(self, attrs.fields_dict(type(self))["wall"], self.wall)
 
     def resolution(self) -> float:
         return float(self.spacing)  # type: ignore[attr-defined]

@@ -183,6 +183,12 @@ def _peak(t: np.ndarray, f: np.ndarray, k: int) -> tuple[float, float]:
 _optional_non_negative = attrs.validators.optional(non_negative)
 
 
+def _takes(group: str, name: str, parameter: str) -> bool:
+    """Whether the component registered as ``name`` has the attrs field ``parameter``."""
+    cls = registry.get(group, name)
+    return attrs.has(cls) and parameter in attrs.fields_dict(cls)
+
+
 @attrs.frozen
 class DFGCylinderCase(LatticeCase):
     """The DFG flow around a cylinder, 2-D benchmarks 2D-1 and 2D-2 (module docstring).
@@ -220,6 +226,8 @@ class DFGCylinderCase(LatticeCase):
         ``δ`` of the density diffusion added to the density scheme (None: the preset's
         for 2D-1, 0.05 for 2D-2, where it halves the particle-scale pressure noise next
         to the cylinder; 0 for none; see :func:`~pysph_lite.density.builtin.diffusion_term`).
+        A density scheme without one (summation density, which integrates no rate) does
+        not take the preset's δ, and refuses one that is set.
     p_background:
         Background pressure ``p_b`` of the equation of state, which the outlet also holds
         as its reference pressure, Pa (None: 0 for 2D-1; 5 Pa for 2D-2, twice the
@@ -297,6 +305,18 @@ class DFGCylinderCase(LatticeCase):
                 f"U_m Δ/ν = {self.U_m * self.spacing / NU:g} is above the 2 or so up to which "
                 "central differences of the convective term do not oscillate); use the "
                 "default preset")
+        # A component without the parameter does not take the preset's value (summation
+        # density integrates no rate to diffuse; p = c²ρ has its own background, c²ρ0);
+        # a value that is set is refused.
+        for key, group, field in (("diffusion", "density", "diffusion"),
+                                  ("p_background", "eos", "p_background")):
+            name = self.choice(group)
+            if getattr(self, key) and not _takes(group, name, field):
+                takes = [n for n in registry.names(group) if _takes(group, n, field)]
+                raise ConfigurationError(
+                    f"dfg: {key} = {getattr(self, key)!r} needs a component with {field}; "
+                    f"{group} {name!r} has none (those with it: {', '.join(takes)}; or set "
+                    f"{key}=0)")
 
     # ---- configuration ----------------------------------------------------------------
     @property
@@ -365,7 +385,10 @@ class DFGCylinderCase(LatticeCase):
 
     @property
     def density_diffusion(self) -> float:
-        """The density diffusion's δ in force (``diffusion``)."""
+        """The density diffusion's δ in force (``diffusion``; 0 for a density scheme
+        without one, which integrates no rate)."""
+        if not _takes("density", self.choice("density"), "diffusion"):
+            return 0.0
         if self.diffusion is not None:
             return float(self.diffusion)
         return 0.05 if self.benchmark == "2D-2" else float(self.choice("diffusion"))
@@ -373,7 +396,9 @@ class DFGCylinderCase(LatticeCase):
     @property
     def background_pressure(self) -> float:
         """The equation of state's ``p_b`` and the outlet's reference pressure, Pa
-        (``p_background``)."""
+        (``p_background``; 0 for an equation of state without one)."""
+        if not _takes("eos", self.choice("eos"), "p_background"):
+            return 0.0
         if self.p_background is not None:
             return float(self.p_background)
         return 5.0 if self.benchmark == "2D-2" else 0.0
@@ -458,21 +483,22 @@ class DFGCylinderCase(LatticeCase):
                            quadrature=self.quadrature(), body="cylinder",
                            radius=self.cylinder_fit_radius,
                            pressure=self.choice("wall_pressure"))]
-        tau = self.outlet_relaxation
+        eos_options: dict[str, float] = {"c": self.sound_speed, "rho0": RHO}
+        if self.background_pressure:
+            eos_options["p_background"] = self.background_pressure
+        eos = registry.create("eos", self.choice("eos"), **eos_options)
+        # the outlet holds the pressure of the fluid at rest (p_b, or c²ρ0 for p = c²ρ)
+        p_ref = float(eos.pressure(np.array([RHO]))[0])
         ends = [VelocityInlet(inlet, (0.0, 0.0), (1.0, 0.0), lb, lag=self.lag,
                               profile=self.profile_function()),
                 NonReflectingOutlet(outlet, (LENGTH, 0.0), (-1.0, 0.0), lb, lag=self.lag,
-                                    pressure=self.background_pressure, relaxation=tau)]
-        c = self.sound_speed
-        eos_options: dict[str, float] = {"c": c, "rho0": RHO}
-        if self.background_pressure:
-            eos_options["p_background"] = self.background_pressure
+                                    pressure=p_ref, relaxation=self.outlet_relaxation)]
         shifting = self.choice("shifting")
         kwargs: dict[str, Any] = {
             "particles": particles,
             "kernel": self.kernel_of_run(),
             "h": self.smoothing_length(),
-            "eos": registry.create("eos", self.choice("eos"), **eos_options),
+            "eos": eos,
             "density": self._density(),
             "viscosity": registry.create("viscosity", self.choice("viscosity"), mu=NU * RHO),
             "boundaries": [*ends, *walls],
@@ -488,11 +514,9 @@ class DFGCylinderCase(LatticeCase):
         return kwargs
 
     def _density(self) -> Any:
+        cls = registry.get("density", self.choice("density"))
         delta = self.density_diffusion
-        name = self.choice("density")
-        if delta:
-            return registry.create("density", name, diffusion=float(delta))
-        return registry.create("density", name)
+        return cls(diffusion=delta) if delta else cls()
 
     # ---- measuring --------------------------------------------------------------------
     def coefficients(self, force: np.ndarray) -> tuple[float, float]:
