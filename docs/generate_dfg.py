@@ -10,7 +10,9 @@ at its end time (``--snapshot-times T --fields v,p,rho --formats npz``):
 ``NAME-forces.png``: c_D(t) and c_L(t) of the runs, from the momentum balance around the
 cylinder and from the surface traction, with the benchmark's bounds (for 2D-2 through the
 case's low-pass filter); ``NAME-velocity.png``: the speed around the cylinder at the finest
-run's end (for 2D-1 with the recirculation's end marked). It prints the table of the section,
+run's end (for 2D-1 with the recirculation's end marked); ``NAME-flux.png``: the volume flux
+through sections of the channel against the inflow's, at the runs' snapshot times (also
+printed, with the fluid's particle count). It prints the table of the section,
 the benchmark's quantities computed again by the case from the runs' files. With
 ``--until T`` only the files' times up to T are used: what a run that ended at T would have
 written (a longer run's first T seconds are that run, step for step).
@@ -28,6 +30,7 @@ from matplotlib.figure import Figure
 from pysph_lite.cases.dfg import (
     CENTRE,
     DIAMETER,
+    FLUX_SECTIONS,
     DFGCylinderCase,
     _low_pass,
     _read_forces,
@@ -143,6 +146,47 @@ def velocity_figure(run: Path, path: Path, until: float) -> None:
     fig.savefig(path)
 
 
+def _snapshots(run: Path, until: float) -> list[dict]:
+    """The run's npz snapshots after t = 0 and up to ``until`` (s), as arrays."""
+    index = json.loads((run / "snapshots" / "index.json").read_text())
+    out = []
+    for snap in index["snapshots"]:
+        if 0.0 < snap["t"] <= until:
+            name = next(f for f in snap["files"] if f.endswith(".npz"))
+            with np.load(run / name) as data:
+                out.append({k: data[k] for k in ("t", "x", "v", "fluid")})
+    return out
+
+
+def flux_figure(runs: list[Path], path: Path, until: float) -> None:
+    """The volume flux through the sections against the inflow's, Q(x)/(U H), at each
+    snapshot time of the runs; prints it at four sections with the fluid's particle count."""
+    fig = Figure(figsize=(7.0, 3.6), dpi=80)
+    ax = fig.subplots()
+    at = (0.1, 0.3, 1.2, 2.1)
+    print("| D/Δ | t (s) | fluid particles | " + " | ".join(f"x = {a} m" for a in at) + " |")
+    print("|---:|---:|---:|" + "---:|" * len(at))
+    styles = ("-", "--", ":", "-.")
+    for r, run in enumerate(runs):
+        case = _case(run)
+        for k, snap in enumerate(_snapshots(run, until)):
+            q = case.section_flux(snap["x"], snap["v"][:, 0], snap["fluid"])
+            q /= case.U * 0.41 * case.profile_function().scale(float(snap["t"]))
+            xs = FLUX_SECTIONS
+            ax.plot(xs, q, styles[r % len(styles)], color=f"C{k}",
+                    label=f"D/Δ = {case.n}, t = {float(snap['t']):g} s")
+            near = [int(np.argmin(abs(xs - a))) for a in at]
+            print(f"| {case.n} | {float(snap['t']):g} | {int(snap['fluid'].sum())} | "
+                  + " | ".join(f"{q[j]:.3f}" for j in near) + " |")
+    ax.axvspan(CENTRE[0] - 0.5 * DIAMETER, CENTRE[0] + 0.5 * DIAMETER, color="0.85")
+    ax.axhline(1.0, color="k", lw=0.6)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("∫u dy / (U H)")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path)
+
+
 def _records(run: Path, until: float) -> list[dict]:
     """The report times' profiles of a run up to ``until`` (s), from its profiles.csv."""
     import csv
@@ -207,6 +251,7 @@ def main(argv: list[str]) -> None:
     forces_figure(runs, IMG / f"{name}-forces.png", until)
     velocity_figure(runs[-1], IMG / f"{name}-velocity.png", until)
     table(runs, until)
+    flux_figure(runs, IMG / f"{name}-flux.png", until)
 
 
 if __name__ == "__main__":

@@ -231,6 +231,10 @@ def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, pre
             [float(r[2]), float(r[3])]))[0] for r in cyl]), rel=1e-12)
         assert cd != 0.0 and cl != 0.0
     assert abs(s["mass"]["relative_imbalance"]) <= 4 * np.finfo(float).eps
+    # the volume flux through the sections, in profiles.csv and (against the inflow's) in
+    # the summary; during the ramp's start the sound has not reached the outlet yet
+    assert "q_section" in (out / "profiles.csv").read_text().splitlines()[0].split(",")
+    assert len(s["flux_ratio"]) == 2 and all(map(math.isfinite, s["flux_ratio"]))
     if preset == "eulerian":  # fixed points: nothing crosses a face
         assert s["mass"]["exchanges"] == 0 and s["mass"]["particles_in"] == 0
 
@@ -284,15 +288,50 @@ def test_dfg_shedding_quantities_see_through_the_acoustic_modes():
     forces = [(tk, body, cd[k] * q, cl[k] * q) for k, tk in enumerate(t)
               for body in ("cylinder", "cylinder_balance")]
     th = np.arange(0.0, 360.0, 5.0)
-    records = [{"t": tk, "profile": {"theta": th, "p_surface": np.where(th == 180.0, dp[k], 0.0)}}
+    # the volume flux through the sections, 1 + x/20 times the inflow's (U H)
+    xs = np.linspace(0.05, 2.15, th.size)
+    records = [{"t": tk, "profile": {"theta": th, "p_surface": np.where(th == 180.0, dp[k], 0.0),
+                                     "x_section": xs,
+                                     "q_section": case.U * 0.41 * (1 + xs / 20)}}
                for k, tk in enumerate(t)]
     r = case.results(records, forces)
+    assert r["flux_ratio"] == pytest.approx([1.0025, 1.1075], rel=1e-12)
     assert r["low_pass_hz"] == pytest.approx(13.72, abs=0.01)
     assert r["st"] == pytest.approx(0.3, rel=1e-3)
     assert r["cl"] == pytest.approx(1.0, abs=5e-3)
     assert r["cd"] == pytest.approx(3.22, abs=5e-3)
     # half a period after a maximum of the lift, sin(w) is at its minimum
     assert r["dp"] == pytest.approx(2.46, abs=5e-3)
+
+
+def test_dfg_section_flux_is_exact_for_a_velocity_quadratic_in_x_and_y():
+    # u = 4 U_m y (H - y)/H² + ε x on the fluid particles of the lattice: the fit is exact
+    # for it and Gauss-Legendre integrates it exactly over the fluid part of each section,
+    # the plates' 0..H or, through the cylinder, 0..y_low and y_high..H.
+    from pysph_lite.cases.dfg import FLUX_SECTIONS, DFGCylinderCase
+
+    case = DFGCylinderCase(benchmark="2D-1", n=10)
+    sim = case.build()
+    p = sim.particles
+    H, U_m, eps = 0.41, case.U_m, 0.05
+    p.v[:, 0] = 4 * U_m * p.x[:, 1] * (H - p.x[:, 1]) / H**2 + eps * p.x[:, 0]
+    p.v[:, 1] = 0.3 * p.x[:, 0] * p.x[:, 1]  # the flux must not see v
+
+    def integral(a, b, xs):  # of the field over a <= y <= b
+        F = lambda y: 4 * U_m * (H * y**2 / 2 - y**3 / 3) / H**2 + eps * xs * y  # noqa: E731
+        return F(b) - F(a)
+
+    expected = []
+    for xs in FLUX_SECTIONS:
+        dx = abs(xs - 0.2)
+        half = np.sqrt(0.05**2 - dx**2) if dx < 0.05 else 0.0
+        expected.append(integral(0, H, xs) - integral(0.2 - half, 0.2 + half, xs))
+    assert sum(abs(FLUX_SECTIONS - 0.2) < 0.05) >= 2  # some sections cross the cylinder
+    np.testing.assert_allclose(case.section_flux(p.x, p.v[:, 0], p.fluid), expected,
+                               rtol=1e-10)
+    # and the inflow's flux through an empty section: 2/3 U_m H
+    assert case.section_flux(p.x, p.v[:, 0], p.fluid, np.array([1.0]))[0] == pytest.approx(
+        2 / 3 * U_m * H + eps * H, rel=1e-10)
 
 
 def test_dfg_refuses_fixed_points_for_the_shedding_benchmark():

@@ -117,6 +117,9 @@ FRONT, BACK = (0.15, 0.2), (0.25, 0.2)
 #: The rectangle around the cylinder over which the momentum balance gives its force:
 #: x0, x1, y0, y1 (m), 0.5 D and more from the cylinder and 0.05 m from the plates.
 BALANCE_BOX = (0.08, 0.40, 0.05, 0.36)
+#: Sections x = const (m) through which :meth:`DFGCylinderCase.profile` measures the
+#: volume flux, one per entry of the profile (72), from the inflow to the outflow.
+FLUX_SECTIONS = np.linspace(0.05, 2.15, 72)
 
 #: The Wendland C2 kernel: it has no pairing instability (Dehnen & Aly 2012), and the fluid
 #: next to the inlet and the plates, compressed by the start-up, clumped with the cubic and
@@ -653,15 +656,61 @@ class DFGCylinderCase(LatticeCase):
         return out
 
     def profile(self, sim: Simulation) -> dict[str, np.ndarray]:
-        """Pressure on the cylinder every 5° (``theta`` from the rear, counter-clockwise)
-        and u on the wake's axis y = 0.2 at as many points from x = 0.25 to 0.45 m."""
+        """Pressure on the cylinder every 5° (``theta`` from the rear, counter-clockwise),
+        u on the wake's axis y = 0.2 at as many points from x = 0.25 to 0.45 m, and the
+        volume flux through as many sections (:data:`FLUX_SECTIONS`, :meth:`section_flux`)."""
         th = np.deg2rad(np.arange(0.0, 360.0, 5.0))
         pts = np.asarray(CENTRE) + 0.5 * DIAMETER * np.column_stack([np.cos(th), np.sin(th)])
         p_s = self._fit(sim, pts, sim.particles.p)[:, 0]
         xw = np.linspace(0.25, 0.45, th.size)
         u_w = self._fit(sim, np.column_stack([xw, np.full(th.size, CENTRE[1])]),
                         sim.particles.v)[:, 0]
-        return {"theta": np.rad2deg(th), "p_surface": p_s, "x_wake": xw, "u_wake": u_w}
+        return {"theta": np.rad2deg(th), "p_surface": p_s, "x_wake": xw, "u_wake": u_w,
+                "x_section": FLUX_SECTIONS,
+                "q_section": self.section_flux(sim.particles.x, sim.particles.v[:, 0],
+                                               sim.particles.fluid)}
+
+    def section_flux(self, x: np.ndarray, u: np.ndarray, fluid: np.ndarray,
+                     sections: np.ndarray = FLUX_SECTIONS) -> np.ndarray:
+        """Volume flux ``∫ u dy`` (m²/s) through the fluid part of each section x = const,
+        from the positions ``x`` (N, 2, m), the velocity's x-component ``u`` (N, m/s) and
+        the fluid mask of a state (a run's or a snapshot's).
+
+        u is fitted at Gauss-Legendre points of each stretch of the section between the
+        plates and the cylinder, about one per spacing, so the integral is exact for a
+        velocity quadratic in x and y. An incompressible flow passes the inflow's ``U H``
+        through every section, the weak compressibility stores or releases a little; a
+        fluid whose particles spread out while its continuity density stays at ρ0 passes
+        more (docs/open_boundaries.md).
+        """
+        from ..sampling import fit_at
+
+        points, weights, owner = [], [], []
+        R = 0.5 * DIAMETER
+        for k, xs in enumerate(np.asarray(sections, dtype=float)):
+            dx = abs(xs - CENTRE[0])
+            half = math.sqrt(R * R - dx * dx) if dx < R else 0.0
+            stretches = ([(0.0, CENTRE[1] - half), (CENTRE[1] + half, HEIGHT)] if half
+                         else [(0.0, HEIGHT)])
+            for y0, y1 in stretches:
+                m = max(4, math.ceil((y1 - y0) / self.spacing))
+                g, w = np.polynomial.legendre.leggauss(m)
+                points.append(np.column_stack([np.full(m, xs), y0 + 0.5 * (y1 - y0) * (g + 1)]))
+                weights.append(0.5 * (y1 - y0) * w)
+                owner.append(np.full(m, k))
+        pts = np.concatenate(points)
+        kernel, h = self.kernel_of_run(), self.smoothing_length()
+        reach = kernel.radius(h)
+        fl = np.flatnonzero(np.asarray(fluid, dtype=bool))
+        near = fl[(x[fl, 0] > pts[:, 0].min() - reach) & (x[fl, 0] < pts[:, 0].max() + reach)]
+        fit = fit_at(pts, x[near], np.asarray(u, dtype=float)[near], kernel=kernel, h=h,
+                     radius=reach)
+        if not fit.ok.all():
+            raise ConfigurationError(
+                f"dfg: the fit of the section flux failed at {int((~fit.ok).sum())} points "
+                "(too few fluid particles in reach)")
+        return np.bincount(np.concatenate(owner), weights=np.concatenate(weights)
+                           * fit.value[:, 0], minlength=len(sections))
 
     def series(self, records: list[dict[str, Any]], forces: list[tuple[Any, ...]],
                body: str = "cylinder") -> dict[str, np.ndarray]:
@@ -687,6 +736,14 @@ class DFGCylinderCase(LatticeCase):
         ref = {q: target(b, q) for q in reference()[b]}
         out: dict[str, Any] = {"benchmark": b, "reynolds": self.reynolds, "resolution": self.n,
                                "window_s": [float(t[win][0]), float(t[-1])], "reference": ref}
+        # the volume flux through the sections over the window, against the inflow's
+        inflow = self.profile_function()
+        ratios = [rec["profile"]["q_section"] / (self.U * HEIGHT * inflow.scale(rec["t"]))
+                  for rec in records if "q_section" in rec["profile"]
+                  and float(rec["t"]) >= t[win][0] and inflow.scale(rec["t"]) > 0]
+        if ratios:
+            mean = np.mean(ratios, axis=0)
+            out["flux_ratio"] = [float(mean.min()), float(mean.max())]
         if b == "2D-1":
             # c_D and c_L from the momentum balance (steady flow); the surface traction's
             # means too, for comparison (the pressure next to the wall carries a particle-
