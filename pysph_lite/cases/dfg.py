@@ -61,7 +61,9 @@ the traction integrated over its surface (``cylinder``) and as the momentum
 balance of the fluid in a rectangle around it (``cylinder_balance``,
 :meth:`DFGCylinderCase.momentum_balance`), the pressure on its surface at
 every 5° (``profiles.csv``, columns ``theta``, ``p_surface``) and ``u`` on
-the wake's axis ``y = 0.2`` behind it (``x_wake``, ``u_wake``), all by the
+the wake's axis ``y = 0.2`` behind it (``x_wake``, ``u_wake``), and the
+volume flux ``∫ u dy`` through 72 sections of the channel (``x_section``,
+``q_section``, :meth:`DFGCylinderCase.section_flux`), all by the
 quadratic least-squares fit of the fluid particles around each point
 (:mod:`pysph_lite.sampling`); the balance takes the rate of change of the
 momentum in its box out (:meth:`DFGCylinderCase.box_momentum_rate`). The
@@ -82,7 +84,9 @@ balance's force (the surface traction's maxima as ``cd_surface``, ``cl_surface``
 through a low-pass filter below the channel's transverse acoustic modes
 (:attr:`DFGCylinderCase.low_pass_cutoff`), which the weak compressibility adds.
 ``summary.json`` holds them as ``cd``, ``cl``, ``dp`` (and ``st``, ``la``)
-with ``run_errors`` against the references.
+with ``run_errors`` against the references, and as ``flux_ratio`` the
+smallest and largest over the sections of the window's mean volume flux
+divided by the inflow's ``U H`` (1 for an incompressible flow).
 """
 
 from __future__ import annotations
