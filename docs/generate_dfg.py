@@ -111,9 +111,7 @@ def forces_figure(runs: list[Path], path: Path, until: float) -> None:
 
 
 def velocity_figure(run: Path, path: Path, until: float) -> None:
-    index = json.loads((run / "snapshots" / "index.json").read_text())
-    last = [snap for snap in index["snapshots"] if snap["t"] <= until][-1]
-    snap = np.load(run / last["files"][0])
+    snap = _snapshots(run, until)[-1]
     x, v, fluid = snap["x"], snap["v"], snap["fluid"].astype(bool)
     keep = fluid & (x[:, 0] < 0.95)
     from scipy.interpolate import griddata
@@ -171,7 +169,7 @@ def flux_figure(runs: list[Path], path: Path, until: float) -> None:
         case = _case(run)
         for k, snap in enumerate(_snapshots(run, until)):
             q = case.section_flux(snap["x"], snap["v"][:, 0], snap["fluid"])
-            q /= case.U * 0.41 * case.profile_function().scale(float(snap["t"]))
+            q /= case.inflow_flux(float(snap["t"]))
             xs = FLUX_SECTIONS
             ax.plot(xs, q, styles[r % len(styles)], color=f"C{k}",
                     label=f"D/Δ = {case.n}, t = {float(snap['t']):g} s")
@@ -236,22 +234,22 @@ def table(runs: list[Path], until: float) -> None:
 
 
 def main(argv: list[str]) -> None:
-    name, until = "dfg", float("inf")
-    while argv[:1] in (["--name"], ["--until"]) and len(argv) > 1:
-        if argv[0] == "--name":
-            name = argv[1]
-        else:
-            until = float(argv[1])
-        argv = argv[2:]
-    if not argv:
-        raise SystemExit("usage: python docs/generate_dfg.py [--name NAME] [--until T] "
-                         "RUN_COARSE ... RUN_FINE")
-    runs = [Path(a) for a in argv]
+    import argparse
+
+    parser = argparse.ArgumentParser(description="Figures and tables of the DFG section of "
+                                     "docs/open_boundaries.md from runs of one benchmark.")
+    parser.add_argument("--name", default="dfg", help="prefix of the figures' files")
+    parser.add_argument("--until", type=float, default=float("inf"), metavar="T",
+                        help="use the runs' files up to t = T s only")
+    parser.add_argument("runs", nargs="+", type=Path, metavar="RUN",
+                        help="run directories, coarse first")
+    args = parser.parse_args(argv)
+    runs, until = args.runs, args.until
     IMG.mkdir(exist_ok=True)
-    forces_figure(runs, IMG / f"{name}-forces.png", until)
-    velocity_figure(runs[-1], IMG / f"{name}-velocity.png", until)
+    forces_figure(runs, IMG / f"{args.name}-forces.png", until)
+    velocity_figure(runs[-1], IMG / f"{args.name}-velocity.png", until)
     table(runs, until)
-    flux_figure(runs, IMG / f"{name}-flux.png", until)
+    flux_figure(runs, IMG / f"{args.name}-flux.png", until)
 
 
 if __name__ == "__main__":

@@ -466,6 +466,10 @@ class DFGCylinderCase(LatticeCase):
         return ParabolicProfile(U_max=self.U_m, H=HEIGHT, axis=1, direction=0,
                                 ramp=self.ramp_time)
 
+    def inflow_flux(self, t: float) -> float:
+        """The inflow's volume flux ``U H`` at time ``t`` (s), ramp included, m²/s."""
+        return self.U * HEIGHT * self.profile_function().scale(t)
+
     # ---- building ---------------------------------------------------------------------
     def setup(self) -> dict[str, Any]:
         disc = self.discretisation()
@@ -741,10 +745,9 @@ class DFGCylinderCase(LatticeCase):
         out: dict[str, Any] = {"benchmark": b, "reynolds": self.reynolds, "resolution": self.n,
                                "window_s": [float(t[win][0]), float(t[-1])], "reference": ref}
         # the volume flux through the sections over the window, against the inflow's
-        inflow = self.profile_function()
-        ratios = [rec["profile"]["q_section"] / (self.U * HEIGHT * inflow.scale(rec["t"]))
+        ratios = [rec["profile"]["q_section"] / self.inflow_flux(rec["t"])
                   for rec in records if "q_section" in rec["profile"]
-                  and float(rec["t"]) >= t[win][0] and inflow.scale(rec["t"]) > 0]
+                  and float(rec["t"]) >= t[win][0] and self.inflow_flux(rec["t"]) > 0]
         if ratios:
             mean = np.mean(ratios, axis=0)
             out["flux_ratio"] = [float(mean.min()), float(mean.max())]

@@ -57,7 +57,6 @@ from ..validators import (
     optional_positive,
     positive,
     registered,
-    registered_wall,
     unit_interval,
 )
 from .base import CaseSize, LatticeCase, ValidationRun, l2_linf
@@ -142,7 +141,7 @@ class PipeCase(LatticeCase):
     eos: str | None = attrs.field(default=None, validator=registered("eos"))
     c: float | None = attrs.field(default=None, validator=optional_positive)
     viscosity: str | None = attrs.field(default=None, validator=registered("viscosity"))
-    wall: str | None = attrs.field(default=None, validator=registered_wall)
+    wall: str | None = None  # checked against the wall contract by LatticeCase
     xsph: float | None = attrs.field(
         default=None, validator=attrs.validators.optional(unit_interval))
     integrator: str | None = attrs.field(default=None, validator=registered("integrators"))
