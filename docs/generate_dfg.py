@@ -158,12 +158,14 @@ def _snapshots(run: Path, until: float) -> list[dict]:
 
 def flux_figure(runs: list[Path], path: Path, until: float) -> None:
     """The volume flux through the sections against the inflow's, Q(x)/(U H), at each
-    snapshot time of the runs; prints it at four sections with the fluid's particle count."""
+    snapshot time of the runs; prints it at four sections with the fluid's particle count
+    and the mean velocity away from the plates of the fluid next to them."""
     fig = Figure(figsize=(7.0, 3.6), dpi=80)
     ax = fig.subplots()
     at = (0.1, 0.3, 1.2, 2.1)
-    print("| D/Δ | t (s) | fluid particles | " + " | ".join(f"x = {a} m" for a in at) + " |")
-    print("|---:|---:|---:|" + "---:|" * len(at))
+    print("| D/Δ | t (s) | fluid particles | " + " | ".join(f"x = {a} m" for a in at)
+          + " | v_n, rows 1-3 (mm/s) |")
+    print("|---:|---:|---:|" + "---:|" * (len(at) + 1))
     styles = ("-", "--", ":", "-.")
     for r, run in enumerate(runs):
         case = _case(run)
@@ -175,7 +177,8 @@ def flux_figure(runs: list[Path], path: Path, until: float) -> None:
                     label=f"D/Δ = {case.n}, t = {float(snap['t']):g} s")
             near = [int(np.argmin(abs(xs - a))) for a in at]
             print(f"| {case.n} | {float(snap['t']):g} | {int(snap['fluid'].sum())} | "
-                  + " | ".join(f"{q[j]:.3f}" for j in near) + " |")
+                  + " | ".join(f"{q[j]:.3f}" for j in near)
+                  + f" | {1e3 * case.plate_velocity(snap['x'], snap['v'], snap['fluid']):+.1f} |")
     ax.axvspan(CENTRE[0] - 0.5 * DIAMETER, CENTRE[0] + 0.5 * DIAMETER, color="0.85")
     ax.axhline(1.0, color="k", lw=0.6)
     ax.set_xlabel("x (m)")

@@ -157,6 +157,8 @@ CLI_CASES: list[tuple[list[str], str]] = [
     (["run", "dfg", "--set", "density=summation", "--set", "diffusion=0.1", "--out",
       "victim"], "'summation' has none"),
     (["run", "dfg", "--set", "wall=velocity_inlet", "--out", "victim"], "must name a wall"),
+    (["run", "dfg", "--set", "plate_wall=periodic", "--out", "victim"],
+     "plate_wall must name a wall"),
     ([*RUN, "--nx", "0", "--out", "victim"], "nx must be an integer >= 1"),
     # resume and plot arguments
     (["resume", "nowhere"], "no run directory"),

@@ -235,6 +235,9 @@ def test_dfg_short_run_reports_the_benchmark_quantities(tmp_path, benchmark, pre
     # the summary; during the ramp's start the sound has not reached the outlet yet
     assert "q_section" in (out / "profiles.csv").read_text().splitlines()[0].split(",")
     assert len(s["flux_ratio"]) == 2 and all(map(math.isfinite, s["flux_ratio"]))
+    # the fluid's particles stand for the channel's area (the lattice cut by the cylinder
+    # 1.6e-4 short of it, the exchange lag up to 0.23 %)
+    assert s["volume_ratio"] == pytest.approx(1.0, abs=5e-3)
     if preset == "eulerian":  # fixed points: nothing crosses a face
         assert s["mass"]["exchanges"] == 0 and s["mass"]["particles_in"] == 0
 
@@ -332,6 +335,33 @@ def test_dfg_section_flux_is_exact_for_a_velocity_quadratic_in_x_and_y():
     # and the inflow's flux through an empty section: 2/3 U_m H
     assert case.section_flux(p.x, p.v[:, 0], p.fluid, np.array([1.0]))[0] == pytest.approx(
         2 / 3 * U_m * H + eps * H, rel=1e-10)
+
+
+def test_dfg_channel_without_the_cylinder_keeps_its_volume_with_adami_plates():
+    # 2D-2's channel, inflow and outlet without the cylinder (Re = 100, D/Δ = 10), to the
+    # end of the 1 s ramp. The exact flow fills the channel and passes U H through every
+    # section. The fluid's particles stand for the volume Σ m/ρ; the exchange lag (Δ/4 at
+    # each end) moves the fluid's ends by up to 0.23 % of the length, so it is within
+    # 0.5 % of the channel's area. The flux may ring with the channel's acoustic modes:
+    # a density swing of Ma² ≈ 0.5 % over the quarter-wave period 4 L/c ≈ 0.4 s stores
+    # about 3.5 % of U H along the channel, so the flux is within 6 %. With mls_wall on
+    # the plates (the default) the fluid next to them flows off them while the shift keeps
+    # its particles in place, a volume source: 1 % of the volume lost by t = 1 s and the
+    # flux 9.5 % high at the outlet (docs/open_boundaries.md).
+    from pysph_lite.boundaries import AdamiWall, WallBoundary
+    from pysph_lite.cases.dfg import DFGCylinderCase
+
+    case = DFGCylinderCase(benchmark="2D-2", n=10, plate_wall="adami_wall")
+    sim = sl.Simulation(**case.setup(cylinder=False))
+    walls = [b for b in sim.boundaries if isinstance(b, WallBoundary)]
+    assert [(type(b), b.body) for b in walls] == [(AdamiWall, "plates")]
+    sim.run(1.0)
+    p = sim.particles
+    assert case.volume_ratio(p.m, p.rho, p.fluid, cylinder=False) == pytest.approx(1.0,
+                                                                                 abs=5e-3)
+    sections = np.array([0.1, 0.6, 1.2, 2.1])
+    q = case.section_flux(p.x, p.v[:, 0], p.fluid, sections=sections) / case.inflow_flux(1.0)
+    assert np.all(np.abs(q - 1.0) < 0.06), q
 
 
 def test_dfg_refuses_fixed_points_for_the_shedding_benchmark():

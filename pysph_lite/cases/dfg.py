@@ -86,7 +86,9 @@ through a low-pass filter below the channel's transverse acoustic modes
 ``summary.json`` holds them as ``cd``, ``cl``, ``dp`` (and ``st``, ``la``)
 with ``run_errors`` against the references, and as ``flux_ratio`` the
 smallest and largest over the sections of the window's mean volume flux
-divided by the inflow's ``U H`` (1 for an incompressible flow).
+divided by the inflow's ``U H`` (1 for an incompressible flow), and as
+``volume_ratio`` the volume ``Σ m/ρ`` of the fluid's particles over the fluid's area
+(:meth:`DFGCylinderCase.volume_ratio`).
 """
 
 from __future__ import annotations
@@ -108,7 +110,7 @@ from ..errors import ConfigurationError
 from ..forces import SurfaceQuadrature
 from ..geometry import Circle, Domain, Rectangle
 from ..simulation import Simulation
-from ..validators import int_at_least, non_negative, one_of, optional_positive
+from ..validators import int_at_least, non_negative, one_of, optional_positive, registered_wall
 from .base import CaseSize, LatticeCase, ValidationRun
 
 #: Channel length and height, cylinder centre and diameter (m), density and viscosity.
@@ -256,6 +258,10 @@ class DFGCylinderCase(LatticeCase):
         momentum balance with its viscous term, which the stagnation point of a body in a
         flow at Re = 20 needs; on fixed points it gave Δp +24 % against +38 % at D/Δ = 10
         and +2.9 % against +20 % at 20, c_D alike).
+    plate_wall:
+        The plates' wall, a registered wall (None: the one of ``wall``, on the cylinder as
+        well). See docs/open_boundaries.md for what the plates' wall does to the fluid
+        next to them.
     kernel, h_factor, density, eos, viscosity, wall, integrator, shifting, xsph, cfl, dt:
         Override the preset's choice (registry names; ``shifting = "none"`` for none).
     """
@@ -288,6 +294,7 @@ class DFGCylinderCase(LatticeCase):
     eos: str | None = None
     viscosity: str | None = None
     wall: str | None = None
+    plate_wall: str | None = attrs.field(default=None, validator=registered_wall)
     wall_pressure: str | None = attrs.field(
         default=None, validator=attrs.validators.optional(one_of(("momentum", "hydrostatic"))))
     integrator: str | None = None
@@ -439,16 +446,17 @@ class DFGCylinderCase(LatticeCase):
         reach = self.reach()
         return math.ceil((reach + self.lag) / self.spacing - 1e-9)
 
-    def domain(self) -> Domain:
-        """The channel with its buffers and the cylinder, periodic along x (no end walls)."""
+    def domain(self, cylinder: bool = True) -> Domain:
+        """The channel with its buffers and (unless ``cylinder`` is False) the cylinder,
+        periodic along x (no end walls)."""
         lb = self.buffer_columns * self.spacing
-        return Domain(Rectangle((-lb, 0.0), (LENGTH + lb, HEIGHT)),
-                      solids={"cylinder": Circle(CENTRE, 0.5 * DIAMETER)},
+        solids = {"cylinder": Circle(CENTRE, 0.5 * DIAMETER)} if cylinder else {}
+        return Domain(Rectangle((-lb, 0.0), (LENGTH + lb, HEIGHT)), solids=solids,
                       periodic={0: (-lb, LENGTH + lb)}, wall_name="plates")
 
-    def discretisation(self) -> Any:
+    def discretisation(self, cylinder: bool = True) -> Any:
         """Fluid (and buffer) lattice points, wall layers and surface points."""
-        return self.domain().discretise(self.spacing, self.reach())
+        return self.domain(cylinder).discretise(self.spacing, self.reach())
 
     def size(self) -> CaseSize:
         return CaseSize(particles=self.discretisation().n, dim=2)
@@ -471,8 +479,12 @@ class DFGCylinderCase(LatticeCase):
         return self.U * HEIGHT * self.profile_function().scale(t)
 
     # ---- building ---------------------------------------------------------------------
-    def setup(self) -> dict[str, Any]:
-        disc = self.discretisation()
+    def setup(self, cylinder: bool = True) -> dict[str, Any]:
+        """The benchmark's simulation; with ``cylinder=False`` the same channel, inflow and
+        outflow without the cylinder, whose exact solution is the inflow's Poiseuille flow
+        throughout (the open boundaries' check of docs/open_boundaries.md; the case's
+        measurements need the cylinder)."""
+        disc = self.discretisation(cylinder)
         particles = disc.to_particles(RHO)
         x = particles.x
         lb = self.buffer_columns * self.spacing
@@ -481,19 +493,21 @@ class DFGCylinderCase(LatticeCase):
         particles.fluid[inlet] = False
         particles.fluid[outlet] = False
         plates = disc.wall_indices("plates")
-        cyl = disc.wall_indices("cylinder")
         cls = registry.get("boundaries", self.choice("wall"))
+        plate_cls = cls if self.plate_wall is None else registry.get("boundaries", self.plate_wall)
         zero = np.zeros(2)
         # The fit of mls_wall over 1.5 supports: over one, its extrapolation into the wall
         # amplifies particle noise (6 times, rms) into an oscillation that grew along the
         # plates and diverged at t = 2.4 s (ExtrapolatedWall.radius). On fixed points the
         # plates need it too (one support diverged at the outlet's corners at t = 3.4 s).
-        walls = [make_wall(cls, plates, zero, surface_points=disc.surface[plates],
-                           body="plates", radius=1.5, pressure=self.choice("wall_pressure")),
-                 make_wall(cls, cyl, zero, surface_points=disc.surface[cyl],
-                           quadrature=self.quadrature(), body="cylinder",
-                           radius=self.cylinder_fit_radius,
-                           pressure=self.choice("wall_pressure"))]
+        walls = [make_wall(plate_cls, plates, zero, surface_points=disc.surface[plates],
+                           body="plates", radius=1.5, pressure=self.choice("wall_pressure"))]
+        if cylinder:
+            cyl = disc.wall_indices("cylinder")
+            walls.append(make_wall(cls, cyl, zero, surface_points=disc.surface[cyl],
+                                   quadrature=self.quadrature(), body="cylinder",
+                                   radius=self.cylinder_fit_radius,
+                                   pressure=self.choice("wall_pressure")))
         eos_options: dict[str, float] = {"c": self.sound_speed, "rho0": RHO}
         if self.background_pressure:
             eos_options["p_background"] = self.background_pressure
@@ -719,6 +733,35 @@ class DFGCylinderCase(LatticeCase):
                 "(too few fluid particles in reach)")
         return np.bincount(np.concatenate(owner), weights=np.concatenate(weights)
                            * fit.value[:, 0], minlength=len(sections))
+
+    @staticmethod
+    def volume_ratio(m: np.ndarray, rho: np.ndarray, fluid: np.ndarray,
+                     cylinder: bool = True) -> float:
+        """The volume ``Σ m/ρ`` the fluid's particles stand for, over the area of the
+        channel between the faces (less the cylinder's, unless ``cylinder`` is False), from
+        a state's masses (kg/m), densities (kg/m²) and fluid mask. 1 on the initial lattice
+        and for any flow that keeps the particles' volumes adding up to the domain's; the
+        exchange lag moves the fluid's ends by up to a quarter spacing each."""
+        fluid = np.asarray(fluid, dtype=bool)
+        area = LENGTH * HEIGHT - (math.pi * 0.25 * DIAMETER**2 if cylinder else 0.0)
+        return float(np.sum(m[fluid] / rho[fluid])) / area
+
+    def summary_entries(self, sim: Simulation) -> dict[str, Any]:
+        """``volume_ratio`` (:meth:`volume_ratio`) at the latest report time."""
+        p = sim.particles
+        return {"volume_ratio": self.volume_ratio(p.m, p.rho, p.fluid)}
+
+    def plate_velocity(self, x: np.ndarray, v: np.ndarray, fluid: np.ndarray,
+                       rows: int = 3, x_min: float = 0.6) -> float:
+        """Mean velocity away from the plates (m/s) of the fluid within ``rows`` spacings of
+        either plate and ``x_min < x < L``, from a state's positions ``x`` (N, 2, m),
+        velocities ``v`` (N, 2, m/s) and fluid mask. The exact flow has none; fluid that
+        leaves the plates (> 0) or goes to them (< 0) while the shift keeps its particles
+        in place is a source or sink of volume (docs/open_boundaries.md, 2D-2)."""
+        fluid = np.asarray(fluid, dtype=bool) & (x[:, 0] > x_min) & (x[:, 0] < LENGTH)
+        band = rows * self.spacing
+        lower, upper = fluid & (x[:, 1] < band), fluid & (x[:, 1] > HEIGHT - band)
+        return float(np.concatenate([v[lower, 1], -v[upper, 1]]).mean())
 
     def series(self, records: list[dict[str, Any]], forces: list[tuple[Any, ...]],
                body: str = "cylinder") -> dict[str, np.ndarray]:
