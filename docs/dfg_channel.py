@@ -24,6 +24,7 @@ import numpy as np
 
 from pysph_lite.cases.dfg import HEIGHT, DFGCylinderCase
 from pysph_lite.config import RunConfig
+from pysph_lite.errors import ConfigurationError
 from pysph_lite.simulation import Simulation
 
 SECTIONS = np.array([0.1, 0.3, 0.6, 1.2, 1.8, 2.1])
@@ -43,7 +44,10 @@ def main(argv: list[str] | None = None) -> None:
             params[key.strip()] = ast.literal_eval(text.strip())
         except (ValueError, SyntaxError):
             params[key.strip()] = text.strip()
-    case = RunConfig(case="dfg", parameters=params).make_case()
+    try:
+        case = RunConfig(case="dfg", parameters=params).make_case()
+    except ConfigurationError as exc:
+        parser.error(str(exc))
     sim = Simulation(**case.setup(cylinder=False))
     n0 = int(sim.particles.fluid.sum())
     print(f"| t (s) | fluid particles | Σ m/ρ over the area | "
