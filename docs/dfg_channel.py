@@ -10,9 +10,9 @@ particles stand for (``Σ m/ρ``) over the channel's area, the volume flux
 of the fluid's first three rows next to the plates (x > 0.6 m; positive away from the
 plate); at the end, row by row next to the plates (0.4 < x < 2 m), the fluid's
 velocity away from the plate, the shift velocity of its particles, and the velocity of
-the wall's virtual layers. The exact
-solution fills the channel, passes ``U H`` through every section at every time and moves
-no fluid towards or away from a plate on average (docs/open_boundaries.md, 2D-2).
+the wall's virtual layers. The exact solution fills the channel, passes ``U H`` through
+every section at every time and moves no fluid towards or away from a plate on average
+(docs/open_boundaries.md, 2D-2).
 """
 
 from __future__ import annotations
