@@ -159,6 +159,12 @@ CLI_CASES: list[tuple[list[str], str]] = [
     (["run", "dfg", "--set", "wall=velocity_inlet", "--out", "victim"], "must name a wall"),
     (["run", "dfg", "--set", "plate_wall=periodic", "--out", "victim"],
      "plate_wall must name a wall"),
+    (["run", "dfg", "--set", "density_rate=mass", "--out", "victim"],
+     "density_rate must be one of"),
+    (["run", "dfg", "--set", "shifting=none", "--set", "density_rate=volume", "--out",
+      "victim"], "shifting 'none' has none"),
+    (["run", "dfg", "--preset", "eulerian", "--set", "density_rate=volume", "--out",
+      "victim"], "density_rate must be 'field'"),
     ([*RUN, "--nx", "0", "--out", "victim"], "nx must be an integer >= 1"),
     # resume and plot arguments
     (["resume", "nowhere"], "no run directory"),

@@ -337,30 +337,38 @@ def test_dfg_section_flux_is_exact_for_a_velocity_quadratic_in_x_and_y():
         2 / 3 * U_m * H + eps * H, rel=1e-10)
 
 
-def test_dfg_channel_without_the_cylinder_keeps_its_volume_with_adami_plates():
+@pytest.mark.parametrize(("options", "wall", "t_end"), [
+    ({"plate_wall": "adami_wall"}, "AdamiWall", 1.0),
+    ({"density_rate": "volume"}, "ExtrapolatedWall", 1.5),
+], ids=["adami-plates", "volume-rate"])
+def test_dfg_channel_without_the_cylinder_keeps_its_volume(options, wall, t_end):
     # 2D-2's channel, inflow and outlet without the cylinder (Re = 100, D/Δ = 10), to the
-    # end of the 1 s ramp. The exact flow fills the channel and passes U H through every
-    # section. The fluid's particles stand for the volume Σ m/ρ; the exchange lag (Δ/4 at
-    # each end) moves the fluid's ends by up to 0.23 % of the length, so it is within
-    # 0.5 % of the channel's area. The flux may ring with the channel's acoustic modes:
-    # a density swing of Ma² ≈ 0.5 % over the quarter-wave period 4 L/c ≈ 0.4 s stores
-    # about 3.5 % of U H along the channel, so the flux is within 6 %. With mls_wall on
-    # the plates (the default) the fluid next to them flows off them while the shift keeps
-    # its particles in place, a volume source: 1 % of the volume lost by t = 1 s and the
-    # flux 9.5 % high at the outlet (docs/open_boundaries.md).
-    from pysph_lite.boundaries import AdamiWall, WallBoundary
+    # end of the 1 s ramp or half a second beyond. The exact flow fills the channel and
+    # passes U H through every section. The fluid's particles stand for the volume Σ m/ρ;
+    # the exchange lag (Δ/4 at each end) moves the fluid's ends by up to 0.23 % of the
+    # length, so it is within 0.5 % of the channel's area. The flux may ring with the
+    # channel's acoustic modes: a density swing of Ma² ≈ 0.5 % over the quarter-wave
+    # period 4 L/c ≈ 0.4 s stores about 3.5 % of U H along the channel, so the flux is
+    # within 6 %. With the defaults (mls_wall on the plates, the shift's density rate
+    # "field") the fluid next to the plates flows off them while the shift keeps its
+    # particles in place, a volume source: 1 % of the volume lost by t = 1 s, 2 % by
+    # 1.5 s, and the flux 9.5 % high at the outlet at 1 s (docs/open_boundaries.md).
+    # Either adami_wall on the plates or the density rate "volume" (the particles'
+    # densities follow their shifted motion) removes it.
+    from pysph_lite.boundaries import WallBoundary
     from pysph_lite.cases.dfg import DFGCylinderCase
 
-    case = DFGCylinderCase(benchmark="2D-2", n=10, plate_wall="adami_wall")
+    case = DFGCylinderCase(benchmark="2D-2", n=10, **options)
     sim = sl.Simulation(**case.setup(cylinder=False))
     walls = [b for b in sim.boundaries if isinstance(b, WallBoundary)]
-    assert [(type(b), b.body) for b in walls] == [(AdamiWall, "plates")]
-    sim.run(1.0)
+    assert [(type(b).__name__, b.body) for b in walls] == [(wall, "plates")]
+    assert sim.shifting.density_rate == options.get("density_rate", "field")
+    sim.run(t_end)
     p = sim.particles
     assert case.volume_ratio(p.m, p.rho, p.fluid, cylinder=False) == pytest.approx(1.0,
                                                                                  abs=5e-3)
     sections = np.array([0.1, 0.6, 1.2, 2.1])
-    q = case.section_flux(p.x, p.v[:, 0], p.fluid, sections=sections) / case.inflow_flux(1.0)
+    q = case.section_flux(p.x, p.v[:, 0], p.fluid, sections=sections) / case.inflow_flux(t_end)
     assert np.all(np.abs(q - 1.0) < 0.06), q
 
 

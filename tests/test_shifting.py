@@ -157,3 +157,68 @@ def test_optional_and_validated():
         FickianShifting(speed=0.0)
     with pytest.raises(ConfigurationError, match=r"FickianShifting\.correct must be True"):
         FickianShifting(correct="yes")
+
+
+def test_volume_density_rate_is_the_rate_of_summation_density():
+    """With ``density_rate="volume"`` the shift adds to dρ/dt what summation density's
+    rate is for particles moving with δu: on a lattice (ρ uniform, so ρ_a V_b = m_b) the
+    two are the same sum, compared here with a central difference of summation density
+    under the motion ``x ± δu τ`` (error O(τ²)). ``"field"`` adds ``(δu·∇)ρ``, zero for
+    the uniform ρ."""
+    from pysph_lite.pipeline.probe import run_terms
+    from pysph_lite.pipeline.terms import Term
+    from pysph_lite.shifting.base import correction_pair, volume_pair
+
+    x = lattice(DX, (N, N))
+    k = 2.0 * np.pi / L
+    du = 0.1 * np.column_stack([np.sin(k * x[:, 0]) * np.cos(k * x[:, 1]),
+                                np.cos(2 * k * x[:, 0] + 0.3)])
+    sim = box_sim(x, np.zeros_like(x))
+    sim.accelerations()
+    ctx = sim.last_evaluation
+    shift = {"shift": ("n", "d")}
+    got = run_terms(ctx, [Term("volume", "force", pair=volume_pair, fields=shift)],
+                    integrated=True, fields={"shift": du})["drho"]
+    tau = 1e-4 * DX / np.abs(du).max()
+
+    def summation(positions):
+        moved = box_sim(np.mod(positions, L), np.zeros_like(x))
+        moved.accelerations()
+        return moved.particles.rho.copy()
+
+    expected = (summation(x + tau * du) - summation(x - tau * du)) / (2 * tau)
+    scale = np.abs(expected).max()
+    assert scale > 1e-2 * k * 0.1            # the motion does change the density
+    assert np.abs(got - expected).max() < 1e-6 * scale
+    field = run_terms(ctx, [Term("field", "force", pair=correction_pair, params=(1.0,),
+                                 fields=shift)], integrated=True, fields={"shift": du})["drho"]
+    assert np.abs(field).max() < 1e-9 * scale
+    # Only fluid particles shift: a virtual particle's row of the field (which may hold
+    # what the particle before a renumbering left there) does not enter.
+    ctx.particles.fluid[: N] = False
+    stale = du.copy()
+    stale[: N] = 1.0
+    run = [Term("volume", "force", pair=volume_pair, fields=shift)]
+    a = run_terms(ctx, run, integrated=True, fields={"shift": stale})["drho"]
+    zeroed = du.copy()
+    zeroed[: N] = 0.0
+    b = run_terms(ctx, run, integrated=True, fields={"shift": zeroed})["drho"]
+    assert np.array_equal(a[N:], b[N:])
+    assert not np.allclose(b[N:], got[N:])  # the first row's shift did count while fluid
+
+
+def test_density_rate_chooses_the_terms_and_is_validated():
+    from pysph_lite.pipeline.terms import Setup
+    from pysph_lite.shifting.eulerian import EulerianFrame
+
+    setup = Setup(dim=2, kernel=registry.create("kernels", "cubic_spline", dim=2), h=1.3 * DX,
+                  eos=registry.create("eos", "linear", c=1.0, rho0=1.0),
+                  integrated_density=True)
+    names = {rate: [t.name for t in FickianShifting(density_rate=rate).terms(setup)]
+             for rate in ("field", "volume")}
+    assert "shifting: the particles' volumes" in names["volume"]
+    assert "shifting: the particles' volumes" not in names["field"]
+    with pytest.raises(ConfigurationError, match=r"FickianShifting\.density_rate must be one"):
+        FickianShifting(density_rate="mass")
+    with pytest.raises(ConfigurationError, match=r"EulerianFrame\.density_rate must be 'field'"):
+        EulerianFrame(density_rate="volume")

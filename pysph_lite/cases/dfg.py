@@ -136,7 +136,7 @@ PRESET_CHOICES: dict[str, dict[str, Any]] = {
         "kernel": "wendland_c2", "h_factor": 1.5, "density": "consistent_continuity",
         "eos": "linear", "viscosity": "consistent_laplacian", "wall": "mls_wall",
         "wall_pressure": "hydrostatic", "integrator": "leapfrog", "shifting": "fickian",
-        "xsph": 0.0, "diffusion": 0.0,
+        "density_rate": "field", "xsph": 0.0, "diffusion": 0.0,
     },
     # Fixed points (Eulerian SPH): no particle disorder next to the walls and no particles
     # created or deleted; 2D-1 only (DFGCylinderCase.__attrs_post_init__).
@@ -144,7 +144,7 @@ PRESET_CHOICES: dict[str, dict[str, Any]] = {
         "kernel": "wendland_c2", "h_factor": 1.5, "density": "consistent_continuity",
         "eos": "linear", "viscosity": "consistent_laplacian", "wall": "mls_wall",
         "wall_pressure": "momentum", "integrator": "leapfrog", "shifting": "eulerian",
-        "xsph": 0.0, "diffusion": 0.0,
+        "density_rate": "field", "xsph": 0.0, "diffusion": 0.0,
     },
 }
 
@@ -262,6 +262,13 @@ class DFGCylinderCase(LatticeCase):
         The plates' wall, a registered wall (None: the one of ``wall``, on the cylinder as
         well). See docs/open_boundaries.md for what the plates' wall does to the fluid
         next to them.
+    density_rate:
+        The shifting's ``density_rate`` (:class:`~pysph_lite.shifting.base.ParticleShifting`),
+        ``"field"`` in both presets. ``"volume"`` (the density of a shifted particle
+        follows its volume) keeps the particles filling the channel without the cylinder
+        (at D/Δ = 10, 0.6 % of the volume lost in 4 s against 6.3 %), but with the cylinder
+        2D-2 diverged at t = 0.55 s next to its upper rear shoulder
+        (docs/open_boundaries.md). Fixed points (``eulerian``) take ``"field"`` only.
     kernel, h_factor, density, eos, viscosity, wall, integrator, shifting, xsph, cfl, dt:
         Override the preset's choice (registry names; ``shifting = "none"`` for none).
     """
@@ -299,6 +306,8 @@ class DFGCylinderCase(LatticeCase):
         default=None, validator=attrs.validators.optional(one_of(("momentum", "hydrostatic"))))
     integrator: str | None = None
     shifting: str | None = None
+    density_rate: str | None = attrs.field(
+        default=None, validator=attrs.validators.optional(one_of(("field", "volume"))))
     xsph: float | None = None
     cfl: float | None = attrs.field(default=None, validator=optional_positive)
     dt: float | None = attrs.field(default=None, validator=optional_positive)
@@ -323,14 +332,17 @@ class DFGCylinderCase(LatticeCase):
         # density integrates no rate to diffuse; p = c²ρ has its own background, c²ρ0);
         # a value that is set is refused.
         for key, group, field in (("diffusion", "density", "diffusion"),
-                                  ("p_background", "eos", "p_background")):
+                                  ("p_background", "eos", "p_background"),
+                                  ("density_rate", "shifting", "density_rate")):
             name = self.choice(group)
-            if getattr(self, key) and not _takes(group, name, field):
+            if getattr(self, key) and (name in (None, "none")
+                                       or not _takes(group, name, field)):
                 takes = [n for n in registry.names(group) if _takes(group, n, field)]
+                off = f"set {key}=0" if key != "density_rate" else "leave it unset"
                 raise ConfigurationError(
                     f"dfg: {key} = {getattr(self, key)!r} needs a component with {field}; "
-                    f"{group} {name!r} has none (those with it: {', '.join(takes)}; or set "
-                    f"{key}=0)")
+                    f"{group} {name!r} has none (those with it: {', '.join(takes)}; or "
+                    f"{off})")
 
     # ---- configuration ----------------------------------------------------------------
     @property
@@ -518,7 +530,6 @@ class DFGCylinderCase(LatticeCase):
                               profile=self.profile_function()),
                 NonReflectingOutlet(outlet, (LENGTH, 0.0), (-1.0, 0.0), lb, lag=self.lag,
                                     pressure=p_ref, relaxation=self.outlet_relaxation)]
-        shifting = self.choice("shifting")
         kwargs: dict[str, Any] = {
             "particles": particles,
             "kernel": self.kernel_of_run(),
@@ -529,14 +540,21 @@ class DFGCylinderCase(LatticeCase):
             "boundaries": [*ends, *walls],
             "integrator": registry.create("integrators", self.choice("integrator")),
             "xsph": float(self.choice("xsph")),
-            "shifting": None if shifting in (None, "none") else registry.create(
-                "shifting", shifting),
+            "shifting": self._shifting(),
             "dt": self.dt,
             "bounds": (np.array([-lb, 0.0]), np.array([LENGTH + lb, HEIGHT])),
         }
         if self.cfl is not None:
             kwargs["cfl"] = self.cfl
         return kwargs
+
+    def _shifting(self) -> Any:
+        name = self.choice("shifting")
+        if name in (None, "none"):
+            return None
+        if _takes("shifting", name, "density_rate"):
+            return registry.create("shifting", name, density_rate=self.choice("density_rate"))
+        return registry.create("shifting", name)
 
     def _density(self) -> Any:
         cls = registry.get("density", self.choice("density"))

@@ -22,6 +22,25 @@ that evaluation's geometry. The pipeline then
   the density (if it is integrated) by ``(δu·∇)ρ``. This is the
   time-continuous form of the Taylor-series correction
   ``v ← v + (δr·∇)v`` applied after a discrete shift ``δr = δu dt``.
+  With ``density_rate = "volume"`` the density gets ``-ρ ∇·δu`` instead
+  (below).
+
+Two densities for a shifted particle. A particle moving with ``v + δu``
+sweeps a volume whose rate is ``V ∇·(v + δu)``. The density *field* seen
+along that path changes by ``-ρ ∇·v + (δu·∇)ρ`` (``"field"``); the density
+``m/V`` of the particle, whose mass is fixed, by ``-ρ ∇·v - ρ ∇·δu``
+(``"volume"``, what summation density would give). They differ by the mass
+flux ``∇·(ρ δu)`` of the shift, which particles of fixed mass cannot carry.
+With ``"field"`` the particles' volumes ``Σ m/ρ`` no longer add up to the
+space they fill wherever the shift spreads or gathers them, and nothing
+pulls them back: in a channel with open ends, a shift that steadily holds
+the particles next to the walls against a wall-normal velocity of the
+fluid lost 2.7 % of its particles in 2 s (docs/open_boundaries.md, 2D-2).
+With ``"volume"`` a spreading shift lowers the density, the pressure with
+it, and the flow closes the gap: that channel then kept its volume to 0.6 %
+over 4 s (against 6.3 %). Next to the benchmark's cylinder, though, the
+shift and the velocity of a particle near the wall grew in opposite
+directions until the run diverged (t = 0.55 s; same page).
 
 δu must be zero for virtual (non-fluid) particles.
 
@@ -46,6 +65,7 @@ import numpy as np
 from ..context import Evaluation
 from ..errors import ConfigurationError
 from ..pipeline.terms import Setup, Term
+from ..validators import one_of
 
 
 def correction_pair(i, j, dx, r, W, F, P, prm, acc):
@@ -67,6 +87,22 @@ def correction_pair(i, j, dx, r, W, F, P, prm, acc):
         dr = P.rho[j] - P.rho[i]
         P.drho[i] += dr * wi
         P.drho[j] -= dr * wj
+
+
+def volume_pair(i, j, dx, r, W, F, P, prm, acc):
+    """``dρ_a/dt -= ρ_a (∇·δu)_a``, ``(∇·δu)_a ≈ Σ_b V_b (δu_b - δu_a)·∇_a W_ab``: the
+    density of a particle of fixed mass whose volume follows its shifted motion (the
+    difference form of summation density's rate, exact for a uniform δu)."""
+    # Only fluid particles shift: the rows of the others hold no shift of theirs (a row may
+    # keep the value of the particle that held it before a renumbering).
+    fi = 1.0 if P.fluid[i] else 0.0
+    fj = 1.0 if P.fluid[j] else 0.0
+    s = 0.0
+    for k in range(len(dx)):
+        s += (fi * P.shift[i, k] - fj * P.shift[j, k]) * dx[k]
+    s *= F
+    P.drho[i] += P.rho[i] * P.V[j] * s
+    P.drho[j] += P.rho[j] * P.V[i] * s
 
 
 def directional_derivative(ctx: Evaluation, du: np.ndarray, integrated: bool = False
@@ -104,9 +140,17 @@ class ParticleShifting(ABC):
         an integrated density rate (see the module docstring). False moves
         the particles without touching the fields (momentum then exactly
         conserved, at the price of a velocity field displaced with them).
+    density_rate:
+        With ``correct`` and an integrated density: ``"field"`` adds ``(δu·∇)ρ`` (the
+        density field at the particle's shifted place); ``"volume"`` adds ``-ρ ∇·δu``
+        instead (the density of a particle whose mass is fixed and whose volume follows its
+        shifted motion, so that the particles' volumes keep filling the domain; see the
+        module docstring). Without an integrated density neither applies.
     """
 
     correct: bool = attrs.field(default=True, validator=_boolean)
+    density_rate: str = attrs.field(default="field", kw_only=True,
+                                    validator=one_of(("field", "volume")))
 
     #: Registry group (see :mod:`pysph_lite.registry`).
     group: ClassVar[str] = "shifting"
@@ -127,9 +171,13 @@ class ParticleShifting(ABC):
         """The shift velocity, the correction (if ``correct``) and the drift."""
         out = [self.velocity_term(setup)]
         if self.correct:
+            volume = setup.integrated_density and self.density_rate == "volume"
+            field = setup.integrated_density and not volume
             out.append(Term("shifting correction", "force", pair=correction_pair,
-                            params=(1.0 if setup.integrated_density else 0.0,),
-                            fields={"shift": ("n", "d")}))
+                            params=(1.0 if field else 0.0,), fields={"shift": ("n", "d")}))
+            if volume:
+                out.append(Term("shifting: the particles' volumes", "force", pair=volume_pair,
+                                fields={"shift": ("n", "d")}))
         out.append(Term("shift drift", "drift", end=drift_end, fields={"shift": ("n", "d")}))
         return out
 

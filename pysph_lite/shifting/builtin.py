@@ -8,6 +8,7 @@ import attrs
 import numpy as np
 
 from ..context import Evaluation
+from ..errors import ConfigurationError
 from ..pipeline.terms import Setup, Term, helper
 from ..validators import non_negative, optional_positive, positive
 from .base import ParticleShifting
@@ -31,14 +32,18 @@ def _power(x, n):
 
 
 def fickian_pair(i, j, dx, r, W, F, P, prm, acc):
-    # prm = (A h U, R, n, cap)
+    # prm = (A h U, R, n, cap, 1/ρ0 or 0): the volumes m/ρ0 if prm[4] > 0, else m/ρ
     weight = 1.0
     if prm[1] > 0.0:
         ratio = W / (0.5 * (P.shift_wdx[i] + P.shift_wdx[j]))
         weight += prm[1] * _power(ratio, prm[2])
     c = weight * F
-    vi = P.V[i] * c
-    vj = P.V[j] * c
+    if prm[4] > 0.0:
+        vi = P.m[i] * prm[4] * c
+        vj = P.m[j] * prm[4] * c
+    else:
+        vi = P.V[i] * c
+        vj = P.V[j] * c
     for k in range(len(dx)):
         acc[i, k] += vj * dx[k]
         acc[j, k] -= vi * dx[k]
@@ -69,7 +74,10 @@ class FickianShifting(ParticleShifting):
 
         δu_a = -A h U Σ_b [1 + R (W_ab / W(Δx_a))ⁿ] V_b ∇_a W_ab        (m/s)
 
-    where ``V_b = m_b/ρ_b``, ``Δx_a = V_a^(1/d)`` is the local particle
+    where ``V_b = m_b/ρ_b`` (``m_b/ρ0`` with ``density_rate = "volume"``: then ``m/ρ``
+    follows the particles' volumes, and ``Σ_b (m_b/ρ_b) W_ab`` would stay near 1 however
+    they are arranged, so the concentration counts particles of their reference volume
+    instead), ``Δx_a = V_a^(1/d)`` is the local particle
     spacing, and the bracket's second term (Monaghan's artificial-pressure
     weight) pushes apart pairs closer than Δx harder than the gradient alone
     would; ``W(Δx)`` of a pair is the mean of both particles'. Sun et al.
@@ -105,18 +113,32 @@ class FickianShifting(ParticleShifting):
         h = setup.h
         kernel = setup.kernel
 
+        inv_rho0 = 0.0
+        if self._reference_volumes(setup):
+            rho0 = getattr(setup.eos, "rho0", None)
+            if rho0 is None:
+                raise ConfigurationError(
+                    "FickianShifting with density_rate='volume' counts particles of volume "
+                    "m/ρ0: it needs an equation of state with a reference density rho0")
+            inv_rho0 = 1.0 / float(rho0)
+
         def prepare(ctx: Evaluation, fields: dict[str, np.ndarray]) -> None:
             if self.R > 0:
                 p = ctx.particles
-                fields["shift_wdx"][...] = kernel.W(p.volume ** (1.0 / p.dim), h)
+                V = p.m * inv_rho0 if inv_rho0 else p.volume
+                fields["shift_wdx"][...] = kernel.W(V ** (1.0 / p.dim), h)
 
         def params(ctx: Evaluation) -> tuple[float, ...]:
             U = self._speed(ctx)
-            return (self.coefficient * h * U, self.R, self.n, self.limit * U)
+            return (self.coefficient * h * U, self.R, self.n, self.limit * U, inv_rho0)
 
         return Term("Fickian shift velocity", "gradient", pair=fickian_pair, end=fickian_end,
                     params=params, width=setup.dim, prepare=prepare,
                     fields={"shift": ("n", "d"), "shift_wdx": ("n",)})
+
+    def _reference_volumes(self, setup: Setup) -> bool:
+        """Whether the concentration counts particles of volume m/ρ0 (see the docstring)."""
+        return self.correct and self.density_rate == "volume" and setup.integrated_density
 
     def _speed(self, ctx: Evaluation) -> float:
         if self.speed is not None:

@@ -26,6 +26,7 @@ from collections.abc import Sequence
 
 import attrs
 
+from ..errors import ConfigurationError
 from ..least_squares import velocity_fit
 from ..pipeline.terms import Setup, Term
 from .base import ParticleShifting
@@ -100,11 +101,13 @@ class EulerianFrame(ParticleShifting):
 
     def __attrs_post_init__(self) -> None:
         if not self.correct:
-            from ..errors import ConfigurationError
-
             raise ConfigurationError(
                 "EulerianFrame.correct must be True: fixed particles need the convective "
                 "correction -(v·∇)v")
+        if self.density_rate != "field":
+            raise ConfigurationError(
+                f"EulerianFrame.density_rate must be 'field', got {self.density_rate!r}: "
+                "fixed points sweep no volume, their density is the field's")
 
 
 __all__ = ["EulerianFrame"]
