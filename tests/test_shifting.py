@@ -222,3 +222,23 @@ def test_density_rate_chooses_the_terms_and_is_validated():
         FickianShifting(density_rate="mass")
     with pytest.raises(ConfigurationError, match=r"EulerianFrame\.density_rate must be 'field'"):
         EulerianFrame(density_rate="volume")
+
+
+def test_volume_rate_shift_counts_particles_of_their_reference_volume():
+    """Under ``density_rate="volume"`` (and an integrated density) the Fickian
+    concentration takes ``m/ρ0``: the shift of a particle set does not change when the
+    densities do, while with ``"field"`` it follows ``m/ρ``."""
+    x = perturbed_lattice(amplitude=0.2, seed=7)
+    sim = box_sim(x, np.zeros_like(x), c=1.0, density="continuity")
+    sim.accelerations()
+    ctx = sim.last_evaluation
+    volume = FickianShifting(density_rate="volume", speed=1.0)
+    field = FickianShifting(speed=1.0)
+    base_v = volume.velocity(ctx, integrated=True)
+    base_f = field.velocity(ctx, integrated=True)
+    assert np.allclose(base_v, base_f, rtol=0, atol=1e-12 * np.abs(base_f).max())
+    ctx.particles.rho[x[:, 0] < 0.5 * L] *= 1.5     # half of the box denser
+    moved_v = volume.velocity(ctx, integrated=True)
+    moved_f = field.velocity(ctx, integrated=True)
+    assert np.array_equal(moved_v, base_v)
+    assert np.abs(moved_f - base_f).max() > 0.1 * np.abs(base_f).max()

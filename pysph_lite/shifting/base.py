@@ -181,9 +181,12 @@ class ParticleShifting(ABC):
         out.append(Term("shift drift", "drift", end=drift_end, fields={"shift": ("n", "d")}))
         return out
 
-    def velocity(self, ctx: Evaluation) -> np.ndarray:
-        """Shift velocity δu of every particle of ``ctx``, shape (N, d), m/s (run alone)."""
+    def velocity(self, ctx: Evaluation, integrated: bool = False) -> np.ndarray:
+        """Shift velocity δu of every particle of ``ctx``, shape (N, d), m/s (run alone;
+        ``integrated``: as in a run whose density is integrated, which a shift may depend
+        on through ``density_rate``)."""
         from ..density.base import ctx_setup
         from ..pipeline.probe import run_terms
 
-        return run_terms(ctx, [self.velocity_term(ctx_setup(ctx))])["shift"]
+        return run_terms(ctx, [self.velocity_term(ctx_setup(ctx, integrated))],
+                         integrated=integrated)["shift"]
