@@ -331,14 +331,14 @@ class DFGCylinderCase(LatticeCase):
         # A component without the parameter does not take the preset's value (summation
         # density integrates no rate to diffuse; p = c²ρ has its own background, c²ρ0);
         # a value that is set is refused.
-        for key, group, field in (("diffusion", "density", "diffusion"),
-                                  ("p_background", "eos", "p_background"),
-                                  ("density_rate", "shifting", "density_rate")):
+        for key, group, field, off in (
+                ("diffusion", "density", "diffusion", "set diffusion=0"),
+                ("p_background", "eos", "p_background", "set p_background=0"),
+                ("density_rate", "shifting", "density_rate", "leave it unset")):
             name = self.choice(group)
             if getattr(self, key) and (name in (None, "none")
                                        or not _takes(group, name, field)):
                 takes = [n for n in registry.names(group) if _takes(group, n, field)]
-                off = f"set {key}=0" if key != "density_rate" else "leave it unset"
                 raise ConfigurationError(
                     f"dfg: {key} = {getattr(self, key)!r} needs a component with {field}; "
                     f"{group} {name!r} has none (those with it: {', '.join(takes)}; or "

@@ -171,7 +171,7 @@ class ParticleShifting(ABC):
         """The shift velocity, the correction (if ``correct``) and the drift."""
         out = [self.velocity_term(setup)]
         if self.correct:
-            volume = setup.integrated_density and self.density_rate == "volume"
+            volume = self.volume_rate(setup)
             field = setup.integrated_density and not volume
             out.append(Term("shifting correction", "force", pair=correction_pair,
                             params=(1.0 if field else 0.0,), fields={"shift": ("n", "d")}))
@@ -180,6 +180,11 @@ class ParticleShifting(ABC):
                                 fields={"shift": ("n", "d")}))
         out.append(Term("shift drift", "drift", end=drift_end, fields={"shift": ("n", "d")}))
         return out
+
+    def volume_rate(self, setup: Setup) -> bool:
+        """Whether the density takes ``-ρ ∇·δu`` (``density_rate = "volume"``, with
+        ``correct`` and an integrated density)."""
+        return self.correct and self.density_rate == "volume" and setup.integrated_density
 
     def velocity(self, ctx: Evaluation, integrated: bool = False) -> np.ndarray:
         """Shift velocity δu of every particle of ``ctx``, shape (N, d), m/s (run alone;

@@ -114,7 +114,7 @@ class FickianShifting(ParticleShifting):
         kernel = setup.kernel
 
         inv_rho0 = 0.0
-        if self._reference_volumes(setup):
+        if self.volume_rate(setup):
             rho0 = getattr(setup.eos, "rho0", None)
             if rho0 is None:
                 raise ConfigurationError(
@@ -135,10 +135,6 @@ class FickianShifting(ParticleShifting):
         return Term("Fickian shift velocity", "gradient", pair=fickian_pair, end=fickian_end,
                     params=params, width=setup.dim, prepare=prepare,
                     fields={"shift": ("n", "d"), "shift_wdx": ("n",)})
-
-    def _reference_volumes(self, setup: Setup) -> bool:
-        """Whether the concentration counts particles of volume m/ρ0 (see the docstring)."""
-        return self.correct and self.density_rate == "volume" and setup.integrated_density
 
     def _speed(self, ctx: Evaluation) -> float:
         if self.speed is not None:
