@@ -127,6 +127,33 @@ BALANCE_BOX = (0.08, 0.40, 0.05, 0.36)
 #: volume flux, one per entry of the profile (72), from the inflow to the outflow.
 FLUX_SECTIONS = np.linspace(0.05, 2.15, 72)
 
+
+@cache
+def _section_quadrature(sections: tuple[float, ...], spacing: float
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Gauss-Legendre points (M, 2), weights (M,) in m and section indices (M,) of the stretches
+    of each section x = const between the plates and the cylinder, about one point per
+    ``spacing`` (:meth:`DFGCylinderCase.section_flux`); made once per set of sections, since
+    a run measures the same ones at every report time (read-only arrays)."""
+    points, weights, owner = [], [], []
+    R = 0.5 * DIAMETER
+    for k, xs in enumerate(sections):
+        dx = abs(xs - CENTRE[0])
+        half = math.sqrt(R * R - dx * dx) if dx < R else 0.0
+        stretches = ([(0.0, CENTRE[1] - half), (CENTRE[1] + half, HEIGHT)] if half
+                     else [(0.0, HEIGHT)])
+        for y0, y1 in stretches:
+            m = max(4, math.ceil((y1 - y0) / spacing))
+            g, w = np.polynomial.legendre.leggauss(m)
+            points.append(np.column_stack([np.full(m, xs), y0 + 0.5 * (y1 - y0) * (g + 1)]))
+            weights.append(0.5 * (y1 - y0) * w)
+            owner.append(np.full(m, k))
+    out = (np.concatenate(points), np.concatenate(weights), np.concatenate(owner))
+    for a in out:
+        a.flags.writeable = False
+    return out
+
+
 #: The Wendland C2 kernel: it has no pairing instability (Dehnen & Aly 2012), and the fluid
 #: next to the inlet and the plates, compressed by the start-up, clumped with the cubic and
 #: the quintic spline (a channel without the cylinder diverged at t = 0.85 s with either, and
@@ -725,20 +752,8 @@ class DFGCylinderCase(LatticeCase):
         """
         from ..sampling import fit_at
 
-        points, weights, owner = [], [], []
-        R = 0.5 * DIAMETER
-        for k, xs in enumerate(np.asarray(sections, dtype=float)):
-            dx = abs(xs - CENTRE[0])
-            half = math.sqrt(R * R - dx * dx) if dx < R else 0.0
-            stretches = ([(0.0, CENTRE[1] - half), (CENTRE[1] + half, HEIGHT)] if half
-                         else [(0.0, HEIGHT)])
-            for y0, y1 in stretches:
-                m = max(4, math.ceil((y1 - y0) / self.spacing))
-                g, w = np.polynomial.legendre.leggauss(m)
-                points.append(np.column_stack([np.full(m, xs), y0 + 0.5 * (y1 - y0) * (g + 1)]))
-                weights.append(0.5 * (y1 - y0) * w)
-                owner.append(np.full(m, k))
-        pts = np.concatenate(points)
+        sections = np.asarray(sections, dtype=float)
+        pts, weights, owner = _section_quadrature(tuple(sections.tolist()), self.spacing)
         kernel, h = self.kernel_of_run(), self.smoothing_length()
         reach = kernel.radius(h)
         fl = np.flatnonzero(np.asarray(fluid, dtype=bool))
@@ -749,8 +764,7 @@ class DFGCylinderCase(LatticeCase):
             raise ConfigurationError(
                 f"dfg: the fit of the section flux failed at {int((~fit.ok).sum())} points "
                 "(too few fluid particles in reach)")
-        return np.bincount(np.concatenate(owner), weights=np.concatenate(weights)
-                           * fit.value[:, 0], minlength=len(sections))
+        return np.bincount(owner, weights=weights * fit.value[:, 0], minlength=len(sections))
 
     @staticmethod
     def volume_ratio(m: np.ndarray, rho: np.ndarray, fluid: np.ndarray,
