@@ -109,6 +109,7 @@ from ..boundaries.open import NonReflectingOutlet, ParabolicProfile, VelocityInl
 from ..errors import ConfigurationError
 from ..forces import SurfaceQuadrature
 from ..geometry import Circle, Domain, Rectangle
+from ..shifting.base import DENSITY_RATES
 from ..simulation import Simulation
 from ..validators import int_at_least, non_negative, one_of, optional_positive, registered_wall
 from .base import CaseSize, LatticeCase, ValidationRun
@@ -334,7 +335,7 @@ class DFGCylinderCase(LatticeCase):
     integrator: str | None = None
     shifting: str | None = None
     density_rate: str | None = attrs.field(
-        default=None, validator=attrs.validators.optional(one_of(("field", "volume"))))
+        default=None, validator=attrs.validators.optional(one_of(DENSITY_RATES)))
     xsph: float | None = None
     cfl: float | None = attrs.field(default=None, validator=optional_positive)
     dt: float | None = attrs.field(default=None, validator=optional_positive)

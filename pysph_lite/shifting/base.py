@@ -40,7 +40,10 @@ With ``"volume"`` a spreading shift lowers the density, the pressure with
 it, and the flow closes the gap: that channel then kept its volume to 0.6 %
 over 4 s (against 6.3 %). Next to the benchmark's cylinder, though, the
 shift and the velocity of a particle near the wall grew in opposite
-directions until the run diverged (t = 0.55 s; same page).
+directions until the run diverged (t = 0.55 s): with consistent continuity
+the density then sees a particle's displacement by the shift and not its
+displacement by the velocity, and the pressure gathers what the shift
+spreads (same page, "a model").
 
 δu must be zero for virtual (non-fluid) particles.
 
@@ -66,6 +69,9 @@ from ..context import Evaluation
 from ..errors import ConfigurationError
 from ..pipeline.terms import Setup, Term
 from ..validators import one_of
+
+#: The values of :attr:`ParticleShifting.density_rate` (module docstring).
+DENSITY_RATES: tuple[str, ...] = ("field", "volume")
 
 
 def correction_pair(i, j, dx, r, W, F, P, prm, acc):
@@ -150,7 +156,7 @@ class ParticleShifting(ABC):
 
     correct: bool = attrs.field(default=True, validator=_boolean)
     density_rate: str = attrs.field(default="field", kw_only=True,
-                                    validator=one_of(("field", "volume")))
+                                    validator=one_of(DENSITY_RATES))
 
     #: Registry group (see :mod:`pysph_lite.registry`).
     group: ClassVar[str] = "shifting"
