@@ -212,6 +212,13 @@ class Simulation:
             raise ConfigurationError(
                 f"Simulation.allow_unstable_dt must be True or False, got "
                 f"{self.allow_unstable_dt!r}")
+        if (getattr(self.shifting, "fixed_points", False)
+                and getattr(self.density, "moving_particles_only", False)):
+            raise ConfigurationError(
+                f"Simulation: the density scheme {self.density!r} needs particles that move, "
+                f"but the shifting {type(self.shifting).__name__} keeps them fixed (the "
+                "relaxation towards summation density would make their pressure decay); "
+                "set relaxation=0")
         self._check_duplicates()
         self._check_order()
         lo, length = np.zeros(d), np.zeros(d)

@@ -340,7 +340,8 @@ def test_dfg_section_flux_is_exact_for_a_velocity_quadratic_in_x_and_y():
 @pytest.mark.parametrize(("options", "wall", "t_end"), [
     ({"plate_wall": "adami_wall"}, "AdamiWall", 1.0),
     ({"density_rate": "volume"}, "ExtrapolatedWall", 1.5),
-], ids=["adami-plates", "volume-rate"])
+    ({"density_relaxation": 0.2}, "ExtrapolatedWall", 1.5),
+], ids=["adami-plates", "volume-rate", "relaxation"])
 def test_dfg_channel_without_the_cylinder_keeps_its_volume(options, wall, t_end):
     # 2D-2's channel, inflow and outlet without the cylinder (Re = 100, D/Δ = 10), to the
     # end of the 1 s ramp or half a second beyond. The exact flow fills the channel and
@@ -353,8 +354,9 @@ def test_dfg_channel_without_the_cylinder_keeps_its_volume(options, wall, t_end)
     # "field") the fluid next to the plates flows off them while the shift keeps its
     # particles in place, a volume source: 1 % of the volume lost by t = 1 s, 2 % by
     # 1.5 s, and the flux 9.5 % high at the outlet at 1 s (docs/open_boundaries.md).
-    # Either adami_wall on the plates or the density rate "volume" (the particles'
-    # densities follow their shifted motion) removes it.
+    # adami_wall on the plates, the density rate "volume" (the particles' densities follow
+    # their shifted motion) or the density's relaxation towards summation density over
+    # τ = 0.2 s (their volumes tied to their spacing) removes it.
     from pysph_lite.boundaries import WallBoundary
     from pysph_lite.cases.dfg import DFGCylinderCase
 

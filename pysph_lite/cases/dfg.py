@@ -265,6 +265,12 @@ class DFGCylinderCase(LatticeCase):
         to the cylinder; 0 for none; see :func:`~pysph_lite.density.builtin.diffusion_term`).
         A density scheme without one (summation density, which integrates no rate) does
         not take the preset's δ, and refuses one that is set.
+    density_relaxation:
+        ``τ`` of the density scheme's relaxation towards summation density, s
+        (:func:`~pysph_lite.density.builtin.relaxation_term`; None or 0: none). It ties
+        the particles' volumes to their spacing, which the fitted divergence of consistent
+        continuity does not see (docs/open_boundaries.md, 2D-2). Moving particles only,
+        and a density scheme that integrates a rate.
     p_background:
         Background pressure ``p_b`` of the equation of state, which the outlet also holds
         as its reference pressure, Pa (None: 0 for 2D-1; 5 Pa for 2D-2, twice the
@@ -321,6 +327,8 @@ class DFGCylinderCase(LatticeCase):
     window: float | None = attrs.field(default=None, validator=optional_positive)
     relaxation: float | None = attrs.field(default=None, validator=optional_positive)
     diffusion: float | None = attrs.field(default=None, validator=_optional_non_negative)
+    density_relaxation: float | None = attrs.field(default=None,
+                                                   validator=_optional_non_negative)
     p_background: float | None = attrs.field(default=None, validator=_optional_non_negative)
     cylinder_fit: float | None = attrs.field(default=None, validator=optional_positive)
     kernel: str | None = None
@@ -361,6 +369,7 @@ class DFGCylinderCase(LatticeCase):
         # a value that is set is refused.
         for key, group, field, off in (
                 ("diffusion", "density", "diffusion", "set diffusion=0"),
+                ("density_relaxation", "density", "relaxation", "set density_relaxation=0"),
                 ("p_background", "eos", "p_background", "set p_background=0"),
                 ("density_rate", "shifting", "density_rate", "leave it unset")):
             name = self.choice(group)
@@ -446,6 +455,13 @@ class DFGCylinderCase(LatticeCase):
         if self.diffusion is not None:
             return float(self.diffusion)
         return 0.05 if self.benchmark == "2D-2" else float(self.choice("diffusion"))
+
+    @property
+    def relaxation_time(self) -> float:
+        """``τ`` of the density's relaxation towards summation density in force, s
+        (``density_relaxation``; 0: none, also for a density scheme without one, which
+        refuses a value that is set)."""
+        return float(self.density_relaxation or 0.0)
 
     @property
     def background_pressure(self) -> float:
@@ -586,8 +602,14 @@ class DFGCylinderCase(LatticeCase):
 
     def _density(self) -> Any:
         cls = registry.get("density", self.choice("density"))
-        delta = self.density_diffusion
-        return cls(diffusion=delta) if delta else cls()
+        options: dict[str, float] = {}
+        if self.density_diffusion:
+            options["diffusion"] = self.density_diffusion
+        if self.relaxation_time:
+            options["relaxation"] = self.relaxation_time
+            options["rest_sum"] = self.kernel_of_run().lattice_sum(self.smoothing_length(),
+                                                                   self.spacing)
+        return cls(**options)
 
     # ---- measuring --------------------------------------------------------------------
     def coefficients(self, force: np.ndarray) -> tuple[float, float]:

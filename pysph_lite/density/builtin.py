@@ -1,14 +1,16 @@
-"""Summation density (eq. 11), continuity density, and the density diffusion of δ-SPH."""
+"""Summation density (eq. 11), continuity density, and the corrections of an integrated
+density rate: the density diffusion of δ-SPH and the relaxation towards summation density."""
 
 from __future__ import annotations
 
+from abc import abstractmethod
 from collections.abc import Sequence
 
 import attrs
 
 from ..errors import ConfigurationError
 from ..pipeline.terms import Setup, Term
-from ..validators import non_negative
+from ..validators import non_negative, positive
 from .base import DensityScheme
 
 
@@ -69,6 +71,38 @@ def diffusion_term(setup: Setup, delta: float) -> Term:
                 params=(float(delta) * setup.h * float(c),))
 
 
+def relaxation_end(i, P, prm, acc):
+    # (ρ*_a - ρ_a)/τ with ρ*_a = Σ_b m_b W_ab / S0, the self term included (summation_pair's
+    # sums in acc[i, 0]).
+    target = (acc[i, 0] + P.m[i] * prm[0]) * prm[1]
+    P.drho[i] += (target - P.rho[i]) * prm[2]
+
+
+def relaxation_term(setup: Setup, tau: float, rest_sum: float) -> Term:
+    """The relaxation of an integrated density towards summation density::
+
+        dρ_a/dt += (ρ*_a - ρ_a)/τ,    ρ*_a = Σ_b m_b W_ab / S0,
+
+    with ``S0`` the kernel sum ``Σ_b V_b W_ab`` of the particles' starting lattice
+    (:meth:`~pysph_lite.kernels.base.Kernel.lattice_sum`; it is 1 up to the kernel's
+    lattice-sum error), so that ρ* is ρ0 on that lattice.
+
+    A continuity density that takes ∇·v from a fit (:mod:`pysph_lite.density.consistent`)
+    does not see where the particles are, so nothing ties their volumes ``m/ρ`` to the
+    space they fill: where shifting holds particles against the velocity they carry, the
+    volume ``Σ m/ρ`` drifts away from the domain's (docs/open_boundaries.md, 2D-2). This
+    term ties them over the time ``τ``. A compression the flow makes raises ρ and ρ* alike
+    and is left alone; only the difference between the particles' volumes and their
+    spacing is relaxed. ``τ`` should be long against the acoustic time ``h/c`` at the
+    particle scale, where ρ* reads every particle's displacement (the rows' pattern and
+    the noise the fit does not see), and short against the drift. It moves no mass: the
+    particles' masses and the mass account are untouched. Not for particles that do not
+    move (the Eulerian frame), whose ρ* is fixed and whose pressure would decay."""
+    return Term("relaxation to summation density", "density", pair=summation_pair,
+                end=relaxation_end, width=1,
+                params=(setup.W0, 1.0 / float(rest_sum), 1.0 / float(tau)))
+
+
 @attrs.frozen
 class SummationDensity(DensityScheme):
     """``ρ_a = Σ_b m_b W_ab``, the self term included (eq. 11)."""
@@ -81,24 +115,54 @@ class SummationDensity(DensityScheme):
 
 
 @attrs.frozen
-class ContinuityDensity(DensityScheme):
-    """``dρ_a/dt = Σ_b m_b (v_a - v_b) · ∇_a W_ab``.
+class RateDensity(DensityScheme):
+    """An integrated density rate (:meth:`rate_terms`) and the corrections it can take.
 
     Parameters
     ----------
     diffusion:
         ``δ`` of the density diffusion of :func:`diffusion_term` (dimensionless; 0: none,
         0.1 the usual value).
+    relaxation:
+        ``τ`` of the relaxation towards summation density of :func:`relaxation_term`, s
+        (0: none).
+    rest_sum:
+        ``S0``, the kernel sum ``Σ_b V_b W_ab`` on the starting lattice
+        (:meth:`~pysph_lite.kernels.base.Kernel.lattice_sum`); read only with a relaxation.
     """
 
     integrated = True
     diffusion: float = attrs.field(default=0.0, validator=non_negative)
+    relaxation: float = attrs.field(default=0.0, validator=non_negative)
+    rest_sum: float = attrs.field(default=1.0, validator=positive)
+
+    @property
+    def moving_particles_only(self) -> bool:
+        """True if the scheme needs particles that move (a relaxation towards summation
+        density would make the pressure of fixed points decay)."""
+        return self.relaxation > 0
+
+    @abstractmethod
+    def rate_terms(self, setup: Setup) -> Sequence[Term]:
+        """The terms of dρ/dt itself."""
 
     def terms(self, setup: Setup) -> Sequence[Term]:
-        out = [Term("continuity density", "density", pair=continuity_pair)]
+        out = list(self.rate_terms(setup))
         if self.diffusion > 0:
             out.append(diffusion_term(setup, self.diffusion))
+        if self.relaxation > 0:
+            out.append(relaxation_term(setup, self.relaxation, self.rest_sum))
         return tuple(out)
 
 
-__all__ = ["ContinuityDensity", "SummationDensity", "diffusion_term"]
+@attrs.frozen
+class ContinuityDensity(RateDensity):
+    """``dρ_a/dt = Σ_b m_b (v_a - v_b) · ∇_a W_ab``, with the corrections of
+    :class:`RateDensity`."""
+
+    def rate_terms(self, setup: Setup) -> Sequence[Term]:
+        return (Term("continuity density", "density", pair=continuity_pair),)
+
+
+__all__ = ["ContinuityDensity", "RateDensity", "SummationDensity", "diffusion_term",
+           "relaxation_term"]

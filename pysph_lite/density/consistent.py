@@ -17,9 +17,7 @@ import attrs
 
 from ..least_squares import velocity_fit
 from ..pipeline.terms import Setup, Term
-from ..validators import non_negative
-from .base import DensityScheme
-from .builtin import diffusion_term
+from .builtin import RateDensity
 
 
 def consistent_continuity_end(i, P, prm, acc):
@@ -30,30 +28,20 @@ def consistent_continuity_end(i, P, prm, acc):
 
 
 @attrs.frozen
-class ConsistentContinuityDensity(DensityScheme):
-    """``dρ_a/dt = -ρ_a (∇·v)_a`` with ∇·v exact for quadratic velocity fields.
+class ConsistentContinuityDensity(RateDensity):
+    """``dρ_a/dt = -ρ_a (∇·v)_a`` with ∇·v exact for quadratic velocity fields, and the
+    corrections of :class:`~pysph_lite.density.builtin.RateDensity`.
 
     See the module docstring. Mass is not conserved to round-off as with
     summation density, but ρ stays at ρ0 in steady shear flows, so the
-    viscous term's ``μ/ρ`` carries no lattice error.
-
-    Parameters
-    ----------
-    diffusion:
-        ``δ`` of the density diffusion of :func:`~pysph_lite.density.builtin.diffusion_term`
-        (dimensionless; 0: none). It is zero for a uniform density, so the steady shear
-        flows above keep ρ0.
+    viscous term's ``μ/ρ`` carries no lattice error. The density diffusion is zero for a
+    uniform density, so those flows keep ρ0 with it; the relaxation towards summation
+    density does not keep them exactly (ρ* carries the lattice-sum error of sliding rows).
     """
 
-    integrated = True
-    diffusion: float = attrs.field(default=0.0, validator=non_negative)
-
-    def terms(self, setup: Setup) -> Sequence[Term]:
-        out = [Term("consistent continuity", "density", end=consistent_continuity_end,
-                    requires=(velocity_fit(setup),))]
-        if self.diffusion > 0:
-            out.append(diffusion_term(setup, self.diffusion))
-        return tuple(out)
+    def rate_terms(self, setup: Setup) -> Sequence[Term]:
+        return (Term("consistent continuity", "density", end=consistent_continuity_end,
+                     requires=(velocity_fit(setup),)),)
 
 
 __all__ = ["ConsistentContinuityDensity"]

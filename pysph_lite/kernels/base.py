@@ -187,6 +187,20 @@ class Kernel(ABC):
         dW = np.where(outside, 0.0, (s / h) * df)
         return W, dW
 
+    def lattice_sum(self, h: float, spacing: float) -> float:
+        """``Σ_b Δ^d W(x_b, h)`` over the cubic lattice of spacing ``Δ`` (m) through the
+        origin, the origin included: the kernel sum ``Σ_b V_b W_ab`` of a particle on that
+        lattice, 1 up to the kernel's lattice-sum error (dimensionless)."""
+        _check_h(h)
+        if not (math.isfinite(spacing) and spacing > 0):
+            raise ConfigurationError(f"lattice spacing must be a positive number (m), "
+                                     f"got {spacing!r}")
+        n = math.ceil(self.support * h / spacing)
+        axis = np.arange(-n, n + 1) * spacing
+        grid = np.meshgrid(*([axis] * self.dim), indexing="ij")
+        r = np.sqrt(sum(g * g for g in grid))
+        return float(spacing**self.dim * np.sum(self.W(r, h)))
+
     def gradW(self, dx: np.ndarray, h: float, r: np.ndarray | None = None) -> np.ndarray:
         """Gradient ∇_a W(x_a - x_b) for separation vectors ``dx = x_a - x_b`` of shape (..., d)."""
         dx = np.asarray(dx, dtype=float)
