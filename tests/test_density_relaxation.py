@@ -101,12 +101,15 @@ def test_relaxation_refuses_bad_input_and_fixed_points():
         ConsistentContinuityDensity(relaxation=-0.1)
     with pytest.raises(ConfigurationError, match="rest_sum"):
         ContinuityDensity(relaxation=0.1, rest_sum=0.0)
+    import pysph_lite as sl
     from pysph_lite.cases.dfg import DFGCylinderCase
 
-    case = DFGCylinderCase(benchmark="2D-1", preset="eulerian", n=10, density_relaxation=0.2)
+    with pytest.raises(ConfigurationError, match=r"density_relaxation = 0.2 needs moving.*"
+                                                 r"'eulerian'"):
+        DFGCylinderCase(benchmark="2D-1", preset="eulerian", n=10, density_relaxation=0.2)
+    kwargs = DFGCylinderCase(benchmark="2D-1", preset="eulerian", n=10).setup()
+    kwargs["density"] = ConsistentContinuityDensity(relaxation=0.2, rest_sum=S0)
     with pytest.raises(ConfigurationError, match="needs particles that move"):
-        import pysph_lite as sl
-
-        sl.Simulation(**case.setup())
+        sl.Simulation(**kwargs)
     with pytest.raises(ConfigurationError, match="density 'summation' has none"):
         DFGCylinderCase(benchmark="2D-2", n=10, density="summation", density_relaxation=0.2)

@@ -364,6 +364,12 @@ class DFGCylinderCase(LatticeCase):
                 f"U_m Δ/ν = {self.U_m * self.spacing / NU:g} is above the 2 or so up to which "
                 "central differences of the convective term do not oscillate); use the "
                 "default preset")
+        if self.density_relaxation and self.fixed_points:
+            raise ConfigurationError(
+                f"dfg: density_relaxation = {self.density_relaxation:g} needs moving "
+                f"particles, got shifting = {self.choice('shifting')!r} (fixed points, whose "
+                "summation density never changes, so their pressure would decay); set "
+                "density_relaxation=0 or use the default preset")
         # A component without the parameter does not take the preset's value (summation
         # density integrates no rate to diffuse; p = c²ρ has its own background, c²ρ0);
         # a value that is set is refused.
