@@ -213,14 +213,15 @@ def table(runs: list[Path], until: float) -> None:
         rows.append(s)
     if rows[0]["benchmark"] == "2D-2":
         print("| D/Δ | particles | steps | wall time (s) | St | err | c_D max | err | c_D mean "
-              "| c_L max | err | Δp (t₀ + 1/2f) | err | c_D max, surface |")
-        print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+              "| c_L max | err | Δp (t₀ + 1/2f) | err | Δp mean (range) | c_D max, surface |")
+        print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
         for s in rows:
             e = {q: 100 * (s[q] / target("2D-2", q) - 1) for q in ("st", "cd", "cl", "dp")}
             print(f"| {s['resolution']} | {s['n_fluid'] + s['n_wall']} | {s['steps']} | "
                   f"{s['wall_time_s']:.0f} | {s['st']:.4f} | {e['st']:+.1f} % | "
                   f"{s['cd']:.3f} | {e['cd']:+.1f} % | {s['cd_mean']:.3f} | "
                   f"{s['cl']:.3f} | {e['cl']:+.1f} % | {s['dp']:.3f} | {e['dp']:+.0f} % | "
+                  f"{s['dp_mean']:.2f} ({s['dp_range'][0]:.2f}–{s['dp_range'][1]:.2f}) | "
                   f"{s['cd_surface']:.2f} |")
         return
     print("| D/Δ | particles | steps | wall time (s) | c_D | err | c_D surface | c_L | err "

@@ -305,6 +305,9 @@ def test_dfg_shedding_quantities_see_through_the_acoustic_modes():
     assert r["cd"] == pytest.approx(3.22, abs=5e-3)
     # half a period after a maximum of the lift, sin(w) is at its minimum
     assert r["dp"] == pytest.approx(2.46, abs=5e-3)
+    # over whole periods the mean is the offset, the range the oscillation's extremes
+    assert r["dp_mean"] == pytest.approx(2.48, abs=3e-3)
+    assert r["dp_range"] == pytest.approx([2.46, 2.50], abs=5e-3)
 
 
 def test_dfg_section_flux_is_exact_for_a_velocity_quadratic_in_x_and_y():

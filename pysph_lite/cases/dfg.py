@@ -79,7 +79,8 @@ time series over the last ``window`` seconds
 (of the balance; of the surface traction as ``cd_surface``,
 ``cl_surface``), ``Δp`` and ``L_a`` from the last wake line; for
 2D-2 ``St`` from the peak of the lift's spectrum, the maxima of ``c_D`` and
-``c_L`` and ``Δp`` half a period after the last maximum of ``c_L``, all of the
+``c_L`` and ``Δp`` half a period after the last maximum of ``c_L`` (with the window's
+mean and range of ``Δp`` as ``dp_mean``, ``dp_range``), all of the
 balance's force (the surface traction's maxima as ``cd_surface``, ``cl_surface``)
 through a low-pass filter below the channel's transverse acoustic modes
 (:attr:`DFGCylinderCase.low_pass_cutoff`), which the weak compressibility adds.
@@ -916,6 +917,11 @@ class DFGCylinderCase(LatticeCase):
             dp_half = float(np.interp(t0 + half, tw, dp_w))
         out.update(st=st, cd=cd_max, cl=cl_max, dp=dp_half, frequency_hz=f,
                    cd_mean=float(np.mean(cd_w)), cl_amplitude=float(0.5 * np.ptp(cl_w)))
+        if np.all(np.isfinite(dp_w)):
+            # the benchmark's Δp oscillates by about 2 % over a period; a reading that
+            # swings by more is one draw of the surface pressure's noise, which these show
+            out.update(dp_mean=float(np.mean(dp_w)),
+                       dp_range=[float(np.min(dp_w)), float(np.max(dp_w))])
         errs = {"st": abs(st / ref["st"] - 1), "cd_max": abs(cd_max / ref["cd"] - 1),
                 "cl_max": abs(cl_max / ref["cl"] - 1)}
         if math.isfinite(dp_half):
