@@ -10,8 +10,9 @@ deviation from the benchmark's Δp (2D-1: 0.11752 Pa; 2D-2: its value half a
 period after a lift maximum, 2.46-2.50 Pa, which its Δp oscillates about by
 about 2 %, so a mean over whole periods compares with it too). Last, the
 same difference of the mean pressure of the fluid particles within one
-spacing of the surface, within 25° of the front and back points: what the
-first row carries, without a fit.
+spacing of the surface, within 15° and 25° of the front and back points:
+what the first row carries, without a fit (the wider arc lower, as the
+pressure falls along the surface away from the stagnation point).
 """
 
 from __future__ import annotations
@@ -26,16 +27,18 @@ from pysph_lite import registry
 from pysph_lite.cases.dfg import BACK, CENTRE, DIAMETER, FRONT, target
 from pysph_lite.sampling import fit_at
 
+ROW_ARCS = (15.0, 25.0)  # degrees either side of the front and back points
 
-def first_row(x: np.ndarray, p: np.ndarray, spacing: float) -> float:
-    """Mean p of the particles within one spacing of the surface and 25° of the front
-    point, less that of those about the back point, Pa."""
+
+def first_row(x: np.ndarray, p: np.ndarray, spacing: float, arc: float) -> float:
+    """Mean p of the particles within one spacing of the surface and ``arc`` degrees of
+    the front point, less that of those about the back point, Pa."""
     d = x - np.asarray(CENTRE)
     gap = np.linalg.norm(d, axis=1) - 0.5 * DIAMETER
     angle = np.degrees(np.arctan2(d[:, 1], d[:, 0]))
     row = gap < spacing
-    front = row & (np.abs(angle) > 155.0)
-    back = row & (np.abs(angle) < 25.0)
+    front = row & (np.abs(angle) > 180.0 - arc)
+    back = row & (np.abs(angle) < arc)
     return float(p[front].mean() - p[back].mean())
 
 
@@ -53,7 +56,7 @@ def main() -> int:
     sim = case.build()
     points = np.array([FRONT, BACK], dtype=float)
     found: dict[tuple[int, float], list[float]] = {}
-    rows: list[float] = []
+    rows: dict[float, list[float]] = {arc: [] for arc in ROW_ARCS}
     used = 0
     for entry in index["snapshots"]:
         name = next(f for f in entry["files"] if f.endswith(".npz"))
@@ -62,7 +65,8 @@ def main() -> int:
                 continue  # the fluid at rest, which every run also writes, or the start-up
             x, p, fluid = data["x"], data["p"], data["fluid"]
         used += 1
-        rows.append(first_row(x[fluid], p[fluid], case.spacing))
+        for arc, values in rows.items():
+            values.append(first_row(x[fluid], p[fluid], case.spacing, arc))
         near = np.flatnonzero(fluid & (np.linalg.norm(x - np.asarray(CENTRE), axis=1) < 0.5))
         for order in (1, 2):
             for supports in (1.0, 1.5, 2.0, 3.0):
@@ -72,7 +76,7 @@ def main() -> int:
                     float(fit.value[0, 0] - fit.value[1, 0]))
     print(f"{used} snapshots of {run} (t > {args.after:g} s), {args.benchmark}")
     found_rows = {**{f"order {o}, {k:g} supports": v for (o, k), v in found.items()},
-                  "first row, no fit": rows}
+                  **{f"first row, ±{arc:g}°, no fit": v for arc, v in rows.items()}}
     for label, values in found_rows.items():
         mean = float(np.mean(values))
         print(f"{label}: Δp {mean:.4f} Pa ({100 * (mean / reference - 1):+.1f} %), "
