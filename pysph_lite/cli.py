@@ -24,7 +24,7 @@ one after the other in this process.
 
 Exit status: 0 done, 1 a check failed (``validate``), some runs of a sweep did not
 complete, or a worker died, 2 bad input (nothing was written), 3 the run diverged, 4 a
-result could not be written (disk full, permissions), 130 interrupted (Ctrl-C).
+result could not be written (disk full, permissions), 130 interrupted (Ctrl-C, SIGTERM).
 """
 
 from __future__ import annotations

@@ -26,7 +26,7 @@ directory that holds another run's files is refused unless ``overwrite``.
 A run that diverges writes a last snapshot of the offending state (all
 fields, in every available format), marks ``summary.json`` as diverged with
 the error message, keeps every file written before, and re-raises
-:class:`~pysph_lite.errors.SimulationDiverged`. Ctrl-C stops it at the next
+:class:`~pysph_lite.errors.SimulationDiverged`. Ctrl-C or SIGTERM stops it at the next
 step boundary (``interrupted``, on the numpy and the compiled path alike;
 :mod:`pysph_lite.interrupt`). A file that cannot be written stops it with
 ``failed`` and the reason in ``summary.json`` (if that can still be written)

@@ -1,4 +1,5 @@
-"""Ctrl-C during a run: stop at the next step boundary, the same way on every path.
+"""Ctrl-C or SIGTERM during a run: stop at the next step boundary, the same way on every
+path.
 
 A SIGINT that arrives while compiled (numba) code runs turns into a
 ``SystemError`` (the dispatcher returns with the exception set) instead of a
@@ -8,6 +9,12 @@ one that only records the request; its step observer then raises
 ``KeyboardInterrupt`` after the step in progress, in plain Python, so that
 the run stops with its state at a step boundary on both paths. A second
 Ctrl-C interrupts at once. The previous handler is restored afterwards.
+
+SIGTERM, which batch schedulers and ``kill`` send, is taken the same way when
+its handler is the default (which would end the process with nothing written):
+the run stops after the step and records ``interrupted``. A job started in
+the background of a non-interactive shell inherits SIGINT ignored, so for it
+SIGTERM is the way to stop a run cleanly.
 """
 
 from __future__ import annotations
@@ -20,47 +27,55 @@ from typing import Any
 
 import attrs
 
+#: The signals taken, each with the handler it must have for the run to take it over.
+_DEFAULTS: dict[int, Any] = {signal.SIGINT: signal.default_int_handler,
+                             signal.SIGTERM: signal.SIG_DFL}
+
 
 @attrs.define(eq=False)
 class StepInterrupt:
-    """Context manager and step observer: Ctrl-C stops the run at the next step boundary.
+    """Context manager and step observer: Ctrl-C or SIGTERM stops the run at the next step
+    boundary.
 
-    Installs its handler only in the main thread and only over Python's
-    default SIGINT handler (an application's own handler, or an ignored
-    SIGINT, is left alone; the observer then does nothing).
+    Installs its handler only in the main thread and only over the default
+    handlers (Python's for SIGINT, the system's for SIGTERM): an application's
+    own handler, or an ignored signal, is left alone, and for that signal the
+    observer then does nothing.
     """
 
     #: Whether a Ctrl-C has been received since the context was entered.
     requested: bool = False
     #: Print a line saying the run will stop after the current step.
     notify: bool = True
-    _previous: Any = attrs.field(default=None, init=False, repr=False)
-    _installed: bool = attrs.field(default=False, init=False, repr=False)
+    #: The handlers replaced, by signal, restored on exit.
+    _previous: dict[int, Any] = attrs.field(factory=dict, init=False, repr=False)
 
     def __enter__(self) -> StepInterrupt:
         self.requested = False
-        if threading.current_thread() is threading.main_thread() \
-                and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-            self._previous = signal.signal(signal.SIGINT, self._handle)
-            self._installed = True
+        if threading.current_thread() is threading.main_thread():
+            for signum, default in _DEFAULTS.items():
+                if signal.getsignal(signum) is default:
+                    self._previous[signum] = signal.signal(signum, self._handle)
         return self
 
     def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
-        if self._installed:
-            signal.signal(signal.SIGINT, self._previous)
-            self._installed = False
+        for signum, previous in self._previous.items():
+            signal.signal(signum, previous)
+        self._previous.clear()
 
     def _handle(self, signum: int, frame: FrameType | None) -> None:
         if self.requested:
             raise KeyboardInterrupt
         self.requested = True
         if self.notify:
-            print("\npysph-lite: stopping after this step (Ctrl-C again to stop at once)",
-                  file=sys.stderr, flush=True)
+            again = "Ctrl-C" if signum == signal.SIGINT else "the signal"
+            print(f"\npysph-lite: {signal.Signals(signum).name}, stopping after this step "
+                  f"({again} again to stop at once)", file=sys.stderr, flush=True)
 
     def __call__(self, sim: Any) -> None:
-        """Step observer: raise ``KeyboardInterrupt`` if a Ctrl-C came during the step."""
+        """Step observer: raise ``KeyboardInterrupt`` if a Ctrl-C or SIGTERM came during the
+        step."""
         if self.requested:
             raise KeyboardInterrupt
 

@@ -223,6 +223,19 @@ def test_step_interrupt_defers_the_first_ctrl_c_and_restores_the_handler(ctrl_c_
     assert signal.getsignal(signal.SIGINT) is before
 
 
+def test_sigterm_is_deferred_like_ctrl_c_and_its_default_restored():
+    if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        pytest.skip("SIGTERM has a handler in this process")
+    with StepInterrupt(notify=False) as stop:
+        assert signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.01)
+        assert stop.requested
+        with pytest.raises(KeyboardInterrupt):
+            stop(None)
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
 def test_an_application_handler_is_left_alone():
     calls = []
     previous = signal.signal(signal.SIGINT, lambda s, f: calls.append(s))
@@ -262,7 +275,7 @@ def test_ctrl_c_in_process_stops_at_a_step_boundary(tmp_path, ctrl_c_enabled):
     assert summary["status"] == "interrupted" and summary["steps"] == 12
 
 
-def _ctrl_c_run(out: Path, args: list[str]) -> tuple[int, str]:
+def _ctrl_c_run(out: Path, args: list[str], signum: int = signal.SIGINT) -> tuple[int, str]:
     proc = subprocess.Popen([sys.executable, "-m", "pysph_lite.cli", *args, "--out", str(out)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             preexec_fn=_sigint_default)
@@ -274,7 +287,7 @@ def _ctrl_c_run(out: Path, args: list[str]) -> tuple[int, str]:
             time.sleep(0.005)
         time.sleep(0.1)
         assert proc.poll() is None, "the run ended before Ctrl-C"
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(signum)
         proc.wait(timeout=60)
         return proc.returncode, proc.stderr.read().decode()
     finally:
@@ -284,14 +297,18 @@ def _ctrl_c_run(out: Path, args: list[str]) -> tuple[int, str]:
         proc.stderr.close()
 
 
-@pytest.mark.parametrize(("backend", "size"), [("auto", ["--ny", "41", "--nx", "21"]),
-                                                ("python", ["--ny", "12", "--nx", "11"])])
-def test_ctrl_c_on_both_paths(tmp_path, backend, size):
+@pytest.mark.parametrize(("backend", "size", "signum"), [
+    ("auto", ["--ny", "41", "--nx", "21"], signal.SIGINT),
+    ("python", ["--ny", "12", "--nx", "11"], signal.SIGINT),
+    # SIGTERM (kill, batch schedulers) is taken as Ctrl-C is; without the handler the
+    # process ends at once and summary.json is left "running"
+    ("auto", ["--ny", "41", "--nx", "21"], signal.SIGTERM)])
+def test_ctrl_c_on_both_paths(tmp_path, backend, size, signum):
     # the compiled path (auto: morris runs compiled) used to end in a SystemError, rc 1 and
     # status "running" about every other time; both paths now stop at a step boundary
     args = ["run", "poiseuille", "--preset", "morris", *size, "--t-end", "1.0",
             "--set", f"backend={backend}", "--checkpoint-every", "50", "-q", "--no-plot"]
-    code, err = _ctrl_c_run(tmp_path / "run", args)
+    code, err = _ctrl_c_run(tmp_path / "run", args, signum)
     assert code == 130, err
     assert "Traceback" not in err and "SystemError" not in err
     assert "interrupted" in err
