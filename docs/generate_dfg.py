@@ -223,6 +223,16 @@ def table(runs: list[Path], until: float) -> None:
                   f"{s['cl']:.3f} | {e['cl']:+.1f} % | {s['dp']:.3f} | {e['dp']:+.0f} % | "
                   f"{s['dp_mean']:.2f} ({s['dp_range'][0]:.2f}–{s['dp_range'][1]:.2f}) | "
                   f"{s['cd_surface']:.2f} |")
+        print("\nperiodic parts (harmonics of f up to the cut-off; rms: what each fit leaves)\n")
+        print("| D/Δ | c_D max | err | c_L max | err | Δp (t₀ + 1/2f) | err "
+              "| rms c_D | rms c_L | rms Δp |")
+        print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for s in rows:
+            e = {q: 100 * (s[f"{q}_periodic"] / target("2D-2", q) - 1) for q in ("cd", "cl", "dp")}
+            rms = s["periodic_rms"]
+            print(f"| {s['resolution']} | {s['cd_periodic']:.3f} | {e['cd']:+.1f} % | "
+                  f"{s['cl_periodic']:.3f} | {e['cl']:+.1f} % | {s['dp_periodic']:.3f} | "
+                  f"{e['dp']:+.0f} % | {rms['cd']:.3f} | {rms['cl']:.3f} | {rms['dp']:.2f} |")
         return
     print("| D/Δ | particles | steps | wall time (s) | c_D | err | c_D surface | c_L | err "
           "| Δp | err | L_a | err |")

@@ -308,6 +308,47 @@ def test_dfg_shedding_quantities_see_through_the_acoustic_modes():
     # over whole periods the mean is the offset, the range the oscillation's extremes
     assert r["dp_mean"] == pytest.approx(2.48, abs=3e-3)
     assert r["dp_range"] == pytest.approx([2.46, 2.50], abs=5e-3)
+    # the periodic parts: the same values, and nothing left over but the filtered modes'
+    # remainder
+    assert r["harmonics"] == 4                      # 4 f = 12 Hz, below the cut-off
+    assert r["cd_periodic"] == pytest.approx(3.22, abs=5e-3)
+    assert r["cl_periodic"] == pytest.approx(1.0, abs=5e-3)
+    assert r["dp_periodic"] == pytest.approx(2.46, abs=5e-3)
+    assert max(r["periodic_rms"].values()) < 5e-3
+
+
+def test_dfg_periodic_parts_see_through_a_noise_the_filter_passes():
+    # The series of the test above with a noise inside the filter's band: sines of 0.1 at
+    # 7.5 and 10.5 Hz in c_D, at 10.5 Hz in c_L, of 0.5 Pa at 7.5 Hz in Δp. Midway between
+    # the harmonics of f = 3 Hz they are two cycles from them over the window (1.35 s),
+    # so a fit by the harmonics hardly sees them (one nearer a harmonic would leak in, as
+    # any noise at the shedding's own frequencies must). The maxima of the low-passed
+    # series take the noise's excursions; the periodic parts do not, and their residual
+    # is the noise's rms (0.1 in c_D, two sines of 0.1, the filter's attenuation at
+    # 10.5 Hz aside).
+    from pysph_lite.cases.dfg import DFGCylinderCase
+
+    case = DFGCylinderCase(benchmark="2D-2", n=10)
+    f, q = 3.0, 0.5 * 1.0 * case.U**2 * 0.1
+    t = np.round(0.01 * np.arange(1, 601), 6)
+    w = 2 * np.pi * f * t
+    cl = np.sin(w) + 0.5 * np.sin(2 * np.pi * 27.4 * t) + 0.1 * np.sin(2 * np.pi * 10.5 * t)
+    cd = (3.2 + 0.02 * np.sin(2 * w) + 0.5 * np.sin(2 * np.pi * 29.0 * t + 1.0)
+          + 0.1 * np.sin(2 * np.pi * 7.5 * t) + 0.1 * np.sin(2 * np.pi * 10.5 * t + 2.0))
+    dp = 2.48 + 0.02 * np.sin(w) + 0.5 * np.sin(2 * np.pi * 7.5 * t + 1.0)
+    forces = [(tk, body, cd[k] * q, cl[k] * q) for k, tk in enumerate(t)
+              for body in ("cylinder", "cylinder_balance")]
+    th = np.arange(0.0, 360.0, 5.0)
+    records = [{"t": tk, "profile": {"theta": th, "p_surface": np.where(th == 180.0, dp[k], 0.0)}}
+               for k, tk in enumerate(t)]
+    r = case.results(records, forces)
+    assert r["st"] == pytest.approx(0.3, rel=1e-3)
+    assert r["cd"] > 3.22 + 0.1 and r["cl"] > 1.0 + 0.05     # the noise's excursions
+    assert r["cd_periodic"] == pytest.approx(3.22, abs=5e-3)
+    assert r["cl_periodic"] == pytest.approx(1.0, abs=5e-3)
+    assert r["dp_periodic"] == pytest.approx(2.46, abs=1e-2)
+    assert r["periodic_rms"]["cd"] == pytest.approx(0.1, rel=0.1)
+    assert r["run_errors"]["cd_periodic"] < 0.01 < r["run_errors"]["cd_max"]
 
 
 def test_dfg_section_flux_is_exact_for_a_velocity_quadratic_in_x_and_y():

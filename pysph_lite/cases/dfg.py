@@ -83,7 +83,12 @@ time series over the last ``window`` seconds
 mean and range of ``Δp`` as ``dp_mean``, ``dp_range``), all of the
 balance's force (the surface traction's maxima as ``cd_surface``, ``cl_surface``)
 through a low-pass filter below the channel's transverse acoustic modes
-(:attr:`DFGCylinderCase.low_pass_cutoff`), which the weak compressibility adds.
+(:attr:`DFGCylinderCase.low_pass_cutoff`), which the weak compressibility adds;
+and the same three from the series' periodic parts, their least-squares fits by
+the lift's frequency and its harmonics up to the cut-off (``cd_periodic``,
+``cl_periodic``, ``dp_periodic``; ``periodic_rms`` the rms of what each fit
+leaves), which a noise that passes the filter does not raise as it raises a
+maximum.
 ``summary.json`` holds them as ``cd``, ``cl``, ``dp`` (and ``st``, ``la``)
 with ``run_errors`` against the references, and as ``flux_ratio`` the
 smallest and largest over the sections of the window's mean volume flux
@@ -316,7 +321,8 @@ class DFGCylinderCase(LatticeCase):
                    "velocity inlet and non-reflecting outlet",
         "eulerian": "the same on fixed points (Eulerian SPH), for the steady 2D-1",
     }
-    run_metrics: ClassVar[tuple[str, ...]] = ("st", "cd_max", "cl_max", "dp_half")
+    run_metrics: ClassVar[tuple[str, ...]] = ("st", "cd_max", "cl_max", "dp_half",
+                                              "cd_periodic", "cl_periodic")
     #: Every 0.01 s (33 samples per shedding period of 2D-2), to 60 s.
     report_times: ClassVar[tuple[float, ...]] = tuple(round(0.01 * k, 6)
                                                      for k in range(1, 6001))
@@ -922,8 +928,28 @@ class DFGCylinderCase(LatticeCase):
             # swings by more is one draw of the surface pressure's noise, which these show
             out.update(dp_mean=float(np.mean(dp_w)),
                        dp_range=[float(np.min(dp_w)), float(np.max(dp_w))])
+        # The periodic part at the lift's frequency: a maximum of a noisy series is its
+        # periodic maximum plus the largest excursion of the noise the filter passes,
+        # which the harmonics' fit leaves out (they are taken up to the filter's cut-off)
+        harmonics = max(1, int(cutoff / f)) if filtered else 4
+        phase = tw[0] + np.arange(720) / (720 * f)
+        periodic = {}
+        for key, series in (("cd", cd_w), ("cl", cl_w), ("dp", dp_w)):
+            if np.all(np.isfinite(series)):
+                periodic[key] = _periodic_fit(tw, series, f, harmonics)
+        if "cd" in periodic and "cl" in periodic:
+            cd_p, cl_p = (periodic[k][0](phase) for k in ("cd", "cl"))
+            out.update(cd_periodic=float(cd_p.max()), cl_periodic=float(cl_p.max()),
+                       harmonics=harmonics,
+                       periodic_rms={k: v[1] for k, v in periodic.items()})
+            if "dp" in periodic:
+                t0 = phase[int(np.argmax(cl_p))]
+                out["dp_periodic"] = float(periodic["dp"][0](np.array([t0 + half]))[0])
         errs = {"st": abs(st / ref["st"] - 1), "cd_max": abs(cd_max / ref["cd"] - 1),
                 "cl_max": abs(cl_max / ref["cl"] - 1)}
+        if "cd_periodic" in out:
+            errs.update(cd_periodic=abs(out["cd_periodic"] / ref["cd"] - 1),
+                        cl_periodic=abs(out["cl_periodic"] / ref["cl"] - 1))
         if math.isfinite(dp_half):
             errs["dp_half"] = abs(dp_half / ref["dp"] - 1)
         out["run_errors"] = errs
@@ -991,6 +1017,21 @@ def _dominant_frequency(t: np.ndarray, f: np.ndarray, f_max: float) -> float:
     freq = np.fft.rfftfreq(size, dt)
     spec[(freq <= 0.0) | (freq >= f_max)] = 0.0
     return float(freq[int(np.argmax(spec))])
+
+
+def _periodic_fit(t: np.ndarray, y: np.ndarray, f: float, harmonics: int
+                  ) -> tuple[Any, float]:
+    """The least-squares fit of ``y(t)`` by ``a_0 + Σ_k (a_k cos 2πkft + b_k sin 2πkft)``,
+    ``k = 1 … harmonics``: the fitted function of time and the rms of what it leaves."""
+
+    def basis(tt: np.ndarray) -> np.ndarray:
+        w = 2.0 * math.pi * f * np.asarray(tt, dtype=float)[:, None] * np.arange(
+            1, harmonics + 1)
+        return np.column_stack([np.ones(w.shape[0]), np.cos(w), np.sin(w)])
+
+    coef = np.linalg.lstsq(basis(t), y, rcond=None)[0]
+    rms = float(np.sqrt(np.mean((y - basis(t) @ coef) ** 2)))
+    return (lambda tt: basis(tt) @ coef), rms
 
 
 def _dp_of(profile: dict[str, np.ndarray]) -> float:
