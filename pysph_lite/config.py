@@ -52,7 +52,7 @@ import importlib.metadata as md
 import logging
 import math
 import sys
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -153,6 +153,17 @@ def _positive_int(where: str, value: Any) -> int | None:
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
         raise ConfigurationError(f"{where} must be an integer >= 1, got {value!r}")
     return value
+
+
+def late_times(times: Sequence[float], t_end: float) -> str:
+    """The times after ``t_end`` (s), described for a message (``"3 of the 10, 4.5 to 6 s"``;
+    every one of them if they are few), or ``""`` if there are none."""
+    late = [t for t in times if t > t_end * (1 + 1e-12)]
+    if not late:
+        return ""
+    if len(late) <= 5:
+        return f"{', '.join(f'{t:g}' for t in late)} s"
+    return f"{len(late)} of the {len(times)}, {late[0]:g} to {late[-1]:g} s"
 
 
 def _times(where: str, value: Any) -> tuple[float, ...]:
@@ -429,9 +440,11 @@ class RunConfig:
         t_end = _positive_number("[run] t_end", run.get("t_end"))
         report = run.get("report_times")
         report_times = None if report is None else _times("[run] report_times", report)
-        if report_times and t_end is not None and report_times[-1] > t_end * (1 + 1e-12):
+        late = late_times(report_times or (), t_end) if t_end is not None else ""
+        if late:
             raise ConfigurationError(
-                f"[run] report_times go beyond t_end = {t_end} s: {list(report_times)}")
+                f"[run] report_times go beyond t_end = {t_end:g} s: {late}; end them at "
+                "t_end or raise t_end")
 
         output = _table("[output]", data.get("output", {}))
         _check_keys("[output]", output, OUTPUT_KEYS)

@@ -243,17 +243,15 @@ def _meta_number(meta: dict[str, Any], key: str, integer: bool, source: str) -> 
 
 def _check_times(cfg: RunConfig, times: Sequence[float], t_end: float) -> None:
     """Report and snapshot times beyond ``t_end`` would be silently skipped: refuse them."""
-    tol = t_end * (1 + 1e-12)
-    late = [t for t in times if t > tol]
+    late = cfgmod.late_times(times, t_end)
     if late:
-        raise ConfigurationError(f"report times {late} s lie beyond t_end = {t_end:g} s; lower "
+        raise ConfigurationError(f"report times lie beyond t_end = {t_end:g} s: {late}; lower "
                                  "them or raise t_end")
-    snaps = cfg.snapshots.times if cfg.snapshots is not None else ()
-    late = [t for t in snaps if t > tol]
+    late = cfgmod.late_times(cfg.snapshots.times if cfg.snapshots is not None else (), t_end)
     if late:
         raise ConfigurationError(
-            f"snapshot times {late} s lie beyond t_end = {t_end:g} s and would never be "
-            "written; lower them (--snapshot-times, [output.snapshots] times) or raise t_end")
+            f"snapshot times lie beyond t_end = {t_end:g} s and would never be written: "
+            f"{late}; lower them (--snapshot-times, [output.snapshots] times) or raise t_end")
 
 
 def _output_error(exc: OSError, fallback: Path) -> OutputError:

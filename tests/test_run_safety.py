@@ -373,13 +373,22 @@ def test_a_file_named_like_a_case_is_not_a_configuration(tmp_path, monkeypatch, 
 def test_snapshot_and_report_times_beyond_t_end_are_refused(tmp_path):
     cfg = RunConfig(case="poiseuille", parameters={"ny": 11, "nx": 11}, t_end=0.01,
                     snapshots=SnapshotSpec(times=(0.005, 0.5), formats=("npz",)))
-    with pytest.raises(sl.ConfigurationError, match=r"snapshot times \[0\.5\] s lie beyond "
-                                                     r"t_end = 0\.01 s"):
+    with pytest.raises(sl.ConfigurationError, match=r"snapshot times lie beyond t_end = "
+                                                     r"0\.01 s and would never be written: "
+                                                     r"0\.5 s;"):
         driver.execute(cfg, tmp_path / "r")
     cfg = RunConfig(case="poiseuille", parameters={"ny": 11, "nx": 11}, t_end=0.01,
                     report_times=(0.005, 0.02))
-    with pytest.raises(sl.ConfigurationError, match=r"report times \[0\.02\] s lie beyond"):
+    with pytest.raises(sl.ConfigurationError, match=r"report times lie beyond t_end = 0\.01 s: "
+                                                     r"0\.02 s;"):
         driver.execute(cfg, tmp_path / "r")
+    # many of them: counted, with the first and the last, not all listed
+    cfg = RunConfig(case="poiseuille", parameters={"ny": 11, "nx": 11}, t_end=0.01,
+                    report_times=tuple(0.001 * k for k in range(1, 501)))
+    with pytest.raises(sl.ConfigurationError, match=r"t_end = 0\.01 s: 490 of the 500, "
+                                                     r"0\.011 to 0\.5 s;") as err:
+        driver.execute(cfg, tmp_path / "r")
+    assert len(str(err.value)) < 200
     assert not (tmp_path / "r").exists()
 
 
