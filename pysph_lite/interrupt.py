@@ -43,7 +43,7 @@ class StepInterrupt:
     observer then does nothing.
     """
 
-    #: Whether a Ctrl-C has been received since the context was entered.
+    #: Whether a Ctrl-C or SIGTERM has been received since the context was entered.
     requested: bool = False
     #: Print a line saying the run will stop after the current step.
     notify: bool = True
@@ -69,9 +69,10 @@ class StepInterrupt:
             raise KeyboardInterrupt
         self.requested = True
         if self.notify:
-            again = "Ctrl-C" if signum == signal.SIGINT else "the signal"
-            print(f"\npysph-lite: {signal.Signals(signum).name}, stopping after this step "
-                  f"({again} again to stop at once)", file=sys.stderr, flush=True)
+            what = ("stopping after this step (Ctrl-C again to stop at once)"
+                    if signum == signal.SIGINT else
+                    "SIGTERM received, stopping after this step (send it again to stop at once)")
+            print(f"\npysph-lite: {what}", file=sys.stderr, flush=True)
 
     def __call__(self, sim: Any) -> None:
         """Step observer: raise ``KeyboardInterrupt`` if a Ctrl-C or SIGTERM came during the
