@@ -351,6 +351,29 @@ def test_dfg_periodic_parts_see_through_a_noise_the_filter_passes():
     assert r["run_errors"]["cd_periodic"] < 0.01 < r["run_errors"]["cd_max"]
 
 
+def test_dfg_shedding_frequency_is_not_taken_from_a_slow_drift():
+    # A lift of amplitude 0.5 at f = 3 Hz riding on a drift that rises by 3 over the
+    # window (a wake not yet periodic): through the window the drift's spectrum peaks at
+    # 0.7 Hz, above the shedding's; St, and the periodic part fitted at its frequency,
+    # must come from the shedding.
+    from pysph_lite.cases.dfg import DFGCylinderCase
+
+    case = DFGCylinderCase(benchmark="2D-2", n=10)
+    q = 0.5 * 1.0 * case.U**2 * 0.1
+    t = np.round(0.01 * np.arange(1, 601), 6)
+    w = 2 * np.pi * 3.0 * t
+    cl = 0.5 * np.sin(w) + 3.0 * ((t - 4.5) / 1.35) ** 2
+    cd = 3.2 + 0.02 * np.sin(2 * w)
+    forces = [(tk, body, cd[k] * q, cl[k] * q) for k, tk in enumerate(t)
+              for body in ("cylinder", "cylinder_balance")]
+    th = np.arange(0.0, 360.0, 5.0)
+    records = [{"t": tk, "profile": {"theta": th, "p_surface": np.zeros(th.size)}} for tk in t]
+    r = case.results(records, forces)
+    assert r["st"] == pytest.approx(0.3, rel=2e-3)
+    assert r["cd_periodic"] == pytest.approx(3.22, abs=5e-3)
+    assert 1 <= r["harmonics"] <= 4
+
+
 def test_dfg_section_flux_is_exact_for_a_velocity_quadratic_in_x_and_y():
     # u = 4 U_m y (H - y)/H² + ε x on the fluid particles of the lattice: the fit is exact
     # for it and Gauss-Legendre integrates it exactly over the fluid part of each section,

@@ -903,7 +903,7 @@ class DFGCylinderCase(LatticeCase):
         tw, cl_w, cd_w, dp_w = t[win], s["cl"][win], s["cd"][win], s["dp"][win]
         cd_max = _peak(tw, cd_w, int(np.argmax(cd_w)))[1]
         cl_max = _peak(tw, cl_w, int(np.argmax(cl_w)))[1]
-        ups = _crossings(tw, cl_w - np.mean(cl_w))
+        ups = _crossings(tw, _detrended(tw, cl_w))
         if ups.size < 3:
             # no period of the lift yet: the maxima so far, no frequency
             out.update(cd=cd_max, cl=cl_max, dp=None, st=None)
@@ -930,8 +930,9 @@ class DFGCylinderCase(LatticeCase):
                        dp_range=[float(np.min(dp_w)), float(np.max(dp_w))])
         # The periodic part at the lift's frequency: a maximum of a noisy series is its
         # periodic maximum plus the largest excursion of the noise the filter passes,
-        # which the harmonics' fit leaves out (they are taken up to the filter's cut-off)
-        harmonics = max(1, int(cutoff / f)) if filtered else 4
+        # which the harmonics' fit leaves out (they are taken up to the filter's cut-off,
+        # with at most a quarter as many coefficients as samples)
+        harmonics = min(max(1, int(cutoff / f)) if filtered else 4, (tw.size - 1) // 8)
         phase = tw[0] + np.arange(720) / (720 * f)
         periodic = {}
         for key, series in (("cd", cd_w), ("cl", cl_w), ("dp", dp_w)):
@@ -1005,17 +1006,28 @@ def _low_pass(t: np.ndarray, f: np.ndarray, cutoff: float) -> np.ndarray:
     return sosfiltfilt(butter(4, cutoff, fs=fs, output="sos"), f)
 
 
+def _detrended(t: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """``f`` less its least-squares quadratic in ``t``."""
+    tc = t - np.mean(t)
+    return f - np.polyval(np.polyfit(tc, f, 2), tc)
+
+
 def _dominant_frequency(t: np.ndarray, f: np.ndarray, f_max: float) -> float:
     """The frequency (Hz) below ``f_max`` at which the spectrum of ``f`` (evenly sampled at
-    ``t``, mean removed, Hann window, zero-padded to 2¹⁶ samples: bins of 0.0015 Hz at the
-    reports' 100 Hz) peaks. A noisy signal crosses its mean more often than once per
-    period; its spectrum still peaks at the period's frequency."""
+    ``t``, Hann window, zero-padded to 2¹⁶ samples: bins of 0.0015 Hz at the reports'
+    100 Hz) peaks. A noisy signal crosses its mean more often than once per period; its
+    spectrum still peaks at the period's frequency. A slow drift (a wake not yet
+    periodic) would leak into the lowest frequencies through the window and peak there:
+    a least-squares quadratic in ``t`` is removed first, not only the mean, and
+    frequencies with fewer than 1.5 periods in the series, which it cannot measure, are
+    left out."""
     dt = float(np.median(np.diff(t)))
-    y = (f - np.mean(f)) * np.hanning(f.size)
+    y = _detrended(t, f) * np.hanning(f.size)
     size = max(1 << 16, f.size)
     spec = np.abs(np.fft.rfft(y, size))
     freq = np.fft.rfftfreq(size, dt)
-    spec[(freq <= 0.0) | (freq >= f_max)] = 0.0
+    f_min = 1.5 / (float(t[-1] - t[0]) + dt)
+    spec[(freq < f_min) | (freq >= f_max)] = 0.0
     return float(freq[int(np.argmax(spec))])
 
 
