@@ -272,6 +272,20 @@ def test_dfg_background_pressure_leaves_the_benchmark_quantities_unchanged():
         DFGCylinderCase(benchmark="2D-2", p_background=-1.0)
 
 
+def _shedding_inputs(case, t, cd, cl, dp, **profile):
+    """The records and forces of a 2D-2 run whose balance and surface give the force
+    coefficients ``cd``, ``cl`` and whose surface pressure is ``dp`` at the front point
+    (0 elsewhere) at the report times ``t``; ``profile`` adds entries to every profile."""
+    q = 0.5 * 1.0 * case.U**2 * 0.1
+    forces = [(tk, body, cd[k] * q, cl[k] * q) for k, tk in enumerate(t)
+              for body in ("cylinder", "cylinder_balance")]
+    th = np.arange(0.0, 360.0, 5.0)
+    records = [{"t": tk, "profile": {"theta": th, "p_surface": np.where(th == 180.0, dp[k], 0.0),
+                                     **profile}}
+               for k, tk in enumerate(t)]
+    return records, forces
+
+
 def test_dfg_shedding_quantities_see_through_the_acoustic_modes():
     # 2D-2's series: a lift at f = 3 Hz (St = D f/U = 0.3) of amplitude 1 and a drag
     # 3.2 + 0.02 sin(2·2πft), each with an acoustic oscillation of half the lift's size at
@@ -282,22 +296,16 @@ def test_dfg_shedding_quantities_see_through_the_acoustic_modes():
 
     case = DFGCylinderCase(benchmark="2D-2", n=10)
     assert case.low_pass_cutoff == pytest.approx(0.25 * 22.5 / 0.41)
-    f, q = 3.0, 0.5 * 1.0 * case.U**2 * 0.1
+    f = 3.0
     t = np.round(0.01 * np.arange(1, 601), 6)
     w = 2 * np.pi * f * t
     cl = np.sin(w) + 0.5 * np.sin(2 * np.pi * 27.4 * t)
     cd = 3.2 + 0.02 * np.sin(2 * w) + 0.5 * np.sin(2 * np.pi * 29.0 * t + 1.0)
     dp = 2.48 + 0.02 * np.sin(w) + 0.3 * np.sin(2 * np.pi * 27.4 * t)
-    forces = [(tk, body, cd[k] * q, cl[k] * q) for k, tk in enumerate(t)
-              for body in ("cylinder", "cylinder_balance")]
-    th = np.arange(0.0, 360.0, 5.0)
     # the volume flux through the sections, 1 + x/20 times the inflow's (U H)
-    xs = np.linspace(0.05, 2.15, th.size)
-    records = [{"t": tk, "profile": {"theta": th, "p_surface": np.where(th == 180.0, dp[k], 0.0),
-                                     "x_section": xs,
-                                     "q_section": case.U * 0.41 * (1 + xs / 20)}}
-               for k, tk in enumerate(t)]
-    r = case.results(records, forces)
+    xs = np.linspace(0.05, 2.15, 72)
+    r = case.results(*_shedding_inputs(case, t, cd, cl, dp, x_section=xs,
+                                       q_section=case.U * 0.41 * (1 + xs / 20)))
     assert r["flux_ratio"] == pytest.approx([1.0025, 1.1075], rel=1e-12)
     assert r["low_pass_hz"] == pytest.approx(13.72, abs=0.01)
     assert r["st"] == pytest.approx(0.3, rel=1e-3)
@@ -329,19 +337,13 @@ def test_dfg_periodic_parts_see_through_a_noise_the_filter_passes():
     from pysph_lite.cases.dfg import DFGCylinderCase
 
     case = DFGCylinderCase(benchmark="2D-2", n=10)
-    f, q = 3.0, 0.5 * 1.0 * case.U**2 * 0.1
     t = np.round(0.01 * np.arange(1, 601), 6)
-    w = 2 * np.pi * f * t
+    w = 2 * np.pi * 3.0 * t
     cl = np.sin(w) + 0.5 * np.sin(2 * np.pi * 27.4 * t) + 0.1 * np.sin(2 * np.pi * 10.5 * t)
     cd = (3.2 + 0.02 * np.sin(2 * w) + 0.5 * np.sin(2 * np.pi * 29.0 * t + 1.0)
           + 0.1 * np.sin(2 * np.pi * 7.5 * t) + 0.1 * np.sin(2 * np.pi * 10.5 * t + 2.0))
     dp = 2.48 + 0.02 * np.sin(w) + 0.5 * np.sin(2 * np.pi * 7.5 * t + 1.0)
-    forces = [(tk, body, cd[k] * q, cl[k] * q) for k, tk in enumerate(t)
-              for body in ("cylinder", "cylinder_balance")]
-    th = np.arange(0.0, 360.0, 5.0)
-    records = [{"t": tk, "profile": {"theta": th, "p_surface": np.where(th == 180.0, dp[k], 0.0)}}
-               for k, tk in enumerate(t)]
-    r = case.results(records, forces)
+    r = case.results(*_shedding_inputs(case, t, cd, cl, dp))
     assert r["st"] == pytest.approx(0.3, rel=1e-3)
     assert r["cd"] > 3.22 + 0.1 and r["cl"] > 1.0 + 0.05     # the noise's excursions
     assert r["cd_periodic"] == pytest.approx(3.22, abs=5e-3)
@@ -359,19 +361,37 @@ def test_dfg_shedding_frequency_is_not_taken_from_a_slow_drift():
     from pysph_lite.cases.dfg import DFGCylinderCase
 
     case = DFGCylinderCase(benchmark="2D-2", n=10)
-    q = 0.5 * 1.0 * case.U**2 * 0.1
     t = np.round(0.01 * np.arange(1, 601), 6)
     w = 2 * np.pi * 3.0 * t
     cl = 0.5 * np.sin(w) + 3.0 * ((t - 4.5) / 1.35) ** 2
     cd = 3.2 + 0.02 * np.sin(2 * w)
-    forces = [(tk, body, cd[k] * q, cl[k] * q) for k, tk in enumerate(t)
-              for body in ("cylinder", "cylinder_balance")]
-    th = np.arange(0.0, 360.0, 5.0)
-    records = [{"t": tk, "profile": {"theta": th, "p_surface": np.zeros(th.size)}} for tk in t]
-    r = case.results(records, forces)
+    r = case.results(*_shedding_inputs(case, t, cd, cl, np.zeros(t.size)))
     assert r["st"] == pytest.approx(0.3, rel=2e-3)
     assert r["cd_periodic"] == pytest.approx(3.22, abs=5e-3)
     assert 1 <= r["harmonics"] <= 4
+
+
+def test_dfg_early_reports_of_a_noisy_lift_give_no_frequency():
+    # The first reports of a run: 9 samples (0.09 s) of a lift that is noise, crossing its
+    # trend at every sample. No frequency below the filter's cut-off (13.7 Hz at D/Δ = 10)
+    # has 1.5 periods in 0.09 s, so there is no St yet, and the report must say so rather
+    # than divide by a frequency of zero (which stopped such a run at t = 0.09 s).
+    from pysph_lite.cases.dfg import DFGCylinderCase, _dominant_frequency
+
+    case = DFGCylinderCase(benchmark="2D-2", n=10)
+    t = np.round(0.01 * np.arange(1, 10), 6)
+    cl = 1e-4 * (-1.0) ** np.arange(t.size)
+    cd = 0.1 * t / t[-1]
+    r = case.results(*_shedding_inputs(case, t, cd, cl, np.zeros(t.size)))
+    assert r["st"] is None and r["dp"] is None
+    assert r["cd"] == pytest.approx(0.1, rel=1e-6)
+    assert _dominant_frequency(t, cl, case.low_pass_cutoff) is None
+    # a lift with no spectrum left once its trend is removed has no frequency either
+    long_t = np.round(0.01 * np.arange(1, 601), 6)
+    assert _dominant_frequency(long_t, 1.0 + long_t**2, case.low_pass_cutoff) is None
+    # and a long enough series of the same noise gives a frequency below the cut-off
+    assert 0.0 < _dominant_frequency(long_t, np.sin(2 * np.pi * 5.0 * long_t),
+                                     case.low_pass_cutoff) == pytest.approx(5.0, abs=0.01)
 
 
 def test_dfg_section_flux_is_exact_for_a_velocity_quadratic_in_x_and_y():

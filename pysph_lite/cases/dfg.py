@@ -904,13 +904,13 @@ class DFGCylinderCase(LatticeCase):
         cd_max = _peak(tw, cd_w, int(np.argmax(cd_w)))[1]
         cl_max = _peak(tw, cl_w, int(np.argmax(cl_w)))[1]
         ups = _crossings(tw, _detrended(tw, cl_w))
-        if ups.size < 3:
+        f = _dominant_frequency(tw, cl_w, cutoff) if ups.size >= 3 else None
+        if f is None:
             # no period of the lift yet: the maxima so far, no frequency
             out.update(cd=cd_max, cl=cl_max, dp=None, st=None)
             out["run_errors"] = {"cd_max": abs(cd_max / ref["cd"] - 1),
                                  "cl_max": abs(cl_max / ref["cl"] - 1)}
             return out
-        f = _dominant_frequency(tw, cl_w, cutoff)
         st = DIAMETER * f / self.U
         # the last maximum of c_L whose half period later is still recorded
         half = 0.5 / f
@@ -1012,7 +1012,7 @@ def _detrended(t: np.ndarray, f: np.ndarray) -> np.ndarray:
     return f - np.polyval(np.polyfit(tc, f, 2), tc)
 
 
-def _dominant_frequency(t: np.ndarray, f: np.ndarray, f_max: float) -> float:
+def _dominant_frequency(t: np.ndarray, f: np.ndarray, f_max: float) -> float | None:
     """The frequency (Hz) below ``f_max`` at which the spectrum of ``f`` (evenly sampled at
     ``t``, Hann window, zero-padded to 2¹⁶ samples: bins of 0.0015 Hz at the reports'
     100 Hz) peaks. A noisy signal crosses its mean more often than once per period; its
@@ -1020,15 +1020,20 @@ def _dominant_frequency(t: np.ndarray, f: np.ndarray, f_max: float) -> float:
     periodic) would leak into the lowest frequencies through the window and peak there:
     a least-squares quadratic in ``t`` is removed first, not only the mean, and
     frequencies with fewer than 1.5 periods in the series, which it cannot measure, are
-    left out."""
+    left out. None if no frequency is left (a series shorter than 1.5 periods at
+    ``f_max``, or one that is a quadratic in ``t`` to round-off)."""
     dt = float(np.median(np.diff(t)))
-    y = _detrended(t, f) * np.hanning(f.size)
+    y = _detrended(t, f)
+    if not np.any(np.abs(y) > 1e-12 * np.max(np.abs(f))):
+        return None                           # a quadratic in t, to round-off
+    y *= np.hanning(f.size)
     size = max(1 << 16, f.size)
     spec = np.abs(np.fft.rfft(y, size))
     freq = np.fft.rfftfreq(size, dt)
     f_min = 1.5 / (float(t[-1] - t[0]) + dt)
     spec[(freq < f_min) | (freq >= f_max)] = 0.0
-    return float(freq[int(np.argmax(spec))])
+    k = int(np.argmax(spec))
+    return float(freq[k]) if spec[k] > 0.0 else None
 
 
 def _periodic_fit(t: np.ndarray, y: np.ndarray, f: float, harmonics: int
