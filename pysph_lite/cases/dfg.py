@@ -1046,8 +1046,9 @@ def _periodic_fit(t: np.ndarray, y: np.ndarray, f: float, harmonics: int
             1, harmonics + 1)
         return np.column_stack([np.ones(w.shape[0]), np.cos(w), np.sin(w)])
 
-    coef = np.linalg.lstsq(basis(t), y, rcond=None)[0]
-    rms = float(np.sqrt(np.mean((y - basis(t) @ coef) ** 2)))
+    at_t = basis(t)
+    coef = np.linalg.lstsq(at_t, y, rcond=None)[0]
+    rms = float(np.sqrt(np.mean((y - at_t @ coef) ** 2)))
     return (lambda tt: basis(tt) @ coef), rms
 
 
