@@ -191,6 +191,15 @@ def _guarded(run: Any, out: str, plot: bool = True) -> int:
         print(f"\npysph-lite: interrupted; results up to then are in {out}/ (continue with "
               f"'pysph-lite resume {out}' if the run writes checkpoints)", file=sys.stderr)
         return 130
+    except ConfigurationError:
+        raise
+    except Exception as exc:
+        # an error in the code: its traceback follows, for a report
+        print(f"pysph-lite: the run stopped on an error ({type(exc).__name__}: {exc}; "
+              f"traceback below). {Path(out) / 'summary.json'} says 'failed'; files written "
+              f"before are kept, and 'pysph-lite resume {out}' continues from the last "
+              "checkpoint if the run writes them", file=sys.stderr)
+        raise
     _report(summary, out, plot)
     return 0
 

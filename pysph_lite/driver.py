@@ -301,7 +301,9 @@ class PreparedRun:
         Raises :class:`~pysph_lite.errors.SimulationDiverged`, ``KeyboardInterrupt``
         (Ctrl-C, at a step boundary) or :class:`~pysph_lite.errors.OutputError` (a
         file could not be written; ``summary.json`` then says ``failed`` if it can be
-        written, and the last checkpoint is the last whole one).
+        written, and the last checkpoint is the last whole one). Any other error is
+        raised as it is, after ``summary.json`` has been made to say ``failed`` with
+        the error as its ``message``.
         """
         out, sim, recorder, writer = self.out, self.sim, self.recorder, self.writer
         if self.already_complete:
@@ -363,6 +365,7 @@ class PreparedRun:
                 raise
             except (KeyboardInterrupt, SystemError) as exc:
                 if not is_interrupt(exc):
+                    note("failed", f"{type(exc).__name__}: {exc}")
                     raise
                 finish("interrupted")
                 try:
@@ -381,6 +384,12 @@ class PreparedRun:
                 # A component refusing what it meets at the first evaluation (e.g. a wall
                 # with too few fluid neighbours): the run stops as failed, not as running.
                 note("failed", str(exc))
+                raise
+            except Exception as exc:
+                # An error in the code (a component, a case's measurement): the run stops
+                # as failed too, with what it wrote and its last checkpoint, and the error
+                # goes on with its traceback.
+                note("failed", f"{type(exc).__name__}: {exc}")
                 raise
         return recorder.summary
 

@@ -194,6 +194,39 @@ def test_a_failed_write_in_a_convergence_study_is_clean(tmp_path, monkeypatch, c
     assert summary["status"] == "failed"
 
 
+# ---- an error in the code -----------------------------------------------------------------------
+def test_an_error_in_a_measurement_stops_the_run_as_failed(tmp_path, monkeypatch, capsys):
+    # A case's results raising at the third report time (a bug, as a division by zero in
+    # a measurement once was): the error goes on with its traceback, summary.json says
+    # 'failed' with the error, and the last checkpoint continues the run once it is fixed.
+    from pysph_lite.cases.poiseuille import PoiseuilleCase
+
+    ref, out = tmp_path / "ref", tmp_path / "run"
+    assert main([*CK_ARGS, "--out", str(ref)]) == 0
+    real, calls = PoiseuilleCase.results, {"n": 0}
+
+    def results(self, records, forces):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise ZeroDivisionError("float division by zero")
+        return real(self, records, forces)
+
+    monkeypatch.setattr(PoiseuilleCase, "results", results)
+    capsys.readouterr()
+    with pytest.raises(ZeroDivisionError):
+        main([*CK_ARGS, "--out", str(out)])
+    err = capsys.readouterr().err
+    monkeypatch.undo()
+    assert "the run stopped on an error (ZeroDivisionError" in err
+    assert "says 'failed'" in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed"
+    assert summary["message"] == "ZeroDivisionError: float division by zero"
+    assert ckpt.read(out / ckpt.CHECKPOINT_NAME).meta["status"] == "running"
+    assert main(["resume", str(out), "-q"]) == 0
+    same_final_state(ref, out)
+
+
 # ---- Ctrl-C -------------------------------------------------------------------------------------
 @pytest.fixture
 def ctrl_c_enabled():
