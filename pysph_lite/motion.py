@@ -6,6 +6,7 @@ functions (see that module for the signatures).
 
 from __future__ import annotations
 
+from .errors import ConfigurationError
 from .pipeline.terms import Term
 
 
@@ -18,6 +19,25 @@ def pressure_pair(i, j, dx, r, W, F, P, prm, acc):
     c = (P.p_rho2[i] + P.p_rho2[j]) * F
     ci = P.m[j] * c
     cj = P.m[i] * c
+    for k in range(len(dx)):
+        P.a[i, k] -= ci * dx[k]
+        P.a[j, k] += cj * dx[k]
+
+
+def pressure_tic_pair(i, j, dx, r, W, F, P, prm, acc):
+    """The pressure term with tensile-instability control: eq. (12)'s sum on a particle whose
+    pressure is >= 0, and on one whose pressure is negative the difference form
+    ``-Σ_b m_b (p_b - p_a)/(ρ_a ρ_b) ∇_a W_ab``, which a uniform pressure does not enter."""
+    c = (P.p_rho2[i] + P.p_rho2[j]) * F
+    ci = P.m[j] * c
+    cj = P.m[i] * c
+    if P.p[i] < 0.0 or P.p[j] < 0.0:
+        # the sum with p < 0 pulls neighbours together (the tensile instability)
+        diff = (P.p[j] - P.p[i]) / (P.rho[i] * P.rho[j]) * F
+        if P.p[i] < 0.0:
+            ci = P.m[j] * diff
+        if P.p[j] < 0.0:
+            cj = -P.m[i] * diff
     for k in range(len(dx)):
         P.a[i, k] -= ci * dx[k]
         P.a[j, k] += cj * dx[k]
@@ -68,9 +88,20 @@ def closing_terms(body_force: object) -> dict[str, Term]:
     }
 
 
-def pressure_term() -> Term:
-    """The pressure term of eq. (12) (force phase)."""
-    return Term("pressure gradient", "force", begin=pressure_begin, pair=pressure_pair,
+#: The forms of the pressure term (:attr:`~pysph_lite.simulation.Simulation.pressure_form`).
+PRESSURE_FORMS: tuple[str, ...] = ("symmetric", "tensile_control")
+
+
+def pressure_term(form: str = "symmetric") -> Term:
+    """The pressure term of eq. (12) (force phase): ``"symmetric"``, as written there, or
+    ``"tensile_control"``, the difference form on particles of negative pressure (the
+    tensile-instability control of Sun et al. 2017's δ⁺-SPH), which lets a run do without
+    the background pressure that otherwise keeps p >= 0."""
+    if form not in PRESSURE_FORMS:
+        raise ConfigurationError(
+            f"pressure_form must be one of {', '.join(PRESSURE_FORMS)}, got {form!r}")
+    pair = pressure_pair if form == "symmetric" else pressure_tic_pair
+    return Term("pressure gradient", "force", begin=pressure_begin, pair=pair,
                 targets="all", fields={"p_rho2": ("n",)})
 
 
@@ -79,4 +110,4 @@ def xsph_term(eps: float) -> Term:
     return Term("XSPH", "drift", pair=xsph_pair, params=(eps,))
 
 
-__all__ = ["closing_terms", "pressure_term", "xsph_term"]
+__all__ = ["PRESSURE_FORMS", "closing_terms", "pressure_term", "xsph_term"]

@@ -93,6 +93,12 @@ def _backend(inst: Any, attr: Any, value: Any) -> None:
     one_of(BACKENDS)(inst, attr, value)
 
 
+def _pressure_form(inst: Any, attr: Any, value: Any) -> None:
+    from .motion import PRESSURE_FORMS
+
+    one_of(PRESSURE_FORMS)(inst, attr, value)
+
+
 @attrs.define(eq=False)
 class Simulation:
     """An SPH model composed from components, and the state of its run.
@@ -116,6 +122,12 @@ class Simulation:
         pressure gradient F).
     xsph:
         XSPH coefficient ε of eq. (20), 0 <= ε <= 1.
+    pressure_form:
+        The pressure term: ``"symmetric"``, eq. (12), or ``"tensile_control"``, eq. (12)
+        on particles with ``p >= 0`` and the difference form ``-Σ_b m_b (p_b - p_a)/(ρ_a
+        ρ_b) ∇_a W_ab`` on those with ``p < 0``, where eq. (12) pulls particles together
+        (:func:`~pysph_lite.motion.pressure_term`). The difference form conserves momentum
+        only between particles of equal pressure.
     dt:
         Fixed time step, s; None chooses it from the stability limits at every step.
     cfl, viscous_factor, force_factor:
@@ -154,6 +166,7 @@ class Simulation:
         default=(), converter=_boundaries, validator=_check_boundaries)
     body_force: np.ndarray | None = attrs.field(default=None)
     xsph: float = attrs.field(default=0.0, validator=unit_interval)
+    pressure_form: str = attrs.field(default="symmetric", validator=_pressure_form)
     dt: float | None = attrs.field(default=None, validator=optional_positive)
     cfl: float = attrs.field(default=0.25, validator=positive)
     viscous_factor: float = attrs.field(default=0.125, validator=positive)
@@ -243,7 +256,7 @@ class Simulation:
             kernel=self.kernel, h=self.h, eos=self.eos, density=self.density,
             viscosity=self.viscosity, boundaries=self.boundaries, body_force=self.body_force,
             xsph=self.xsph, shifting=self.shifting, box=self.box, skin=self.skin * self.h,
-            backend=self.backend, group=self._pair_groups())
+            backend=self.backend, group=self._pair_groups(), pressure_form=self.pressure_form)
         self.stepper = Stepper(self.integrator, self.dt, self.cfl, self.viscous_factor,
                                self.force_factor)
         self.monitor = StateCheck(self.check_every, self.density_band, self.bounds)

@@ -134,6 +134,7 @@ class Model:
     skin: float
     backend: str = "auto"
     group: np.ndarray | None = None
+    pressure_form: str = "symmetric"
     #: The terms to run instead of the components' (and the pressure term): for probing
     #: a component on its own (:func:`pysph_lite.pipeline.probe.run_terms`).
     terms: tuple[Term, ...] | None = None
@@ -237,7 +238,7 @@ class Model:
                          for t in made)
 
         add(self.density, "density")
-        terms.append(pressure_term())
+        terms.append(pressure_term(self.pressure_form))
         if self.viscosity is not None:
             add(self.viscosity, "viscosity")
         if self.shifting is not None:
