@@ -224,7 +224,8 @@ def test_a_configuration_from_another_version_is_run_with_a_warning(tmp_path, ca
 SETTINGS = {"h": "1.0e-4", "body_force": "[3e-4, 0.0]", "xsph": "0.1", "dt": "1e-4",
             "cfl": "0.2", "viscous_factor": "0.1", "force_factor": "0.2",
             "allow_unstable_dt": "true", "skin": "0.07", "density_band": "[0.25, 4.0]",
-            "check_every": "3", "backend": '"python"', "bounds": "[[-1.0, -1.0], [1.0, 1.0]]"}
+            "check_every": "3", "backend": '"python"', "bounds": "[[-1.0, -1.0], [1.0, 1.0]]",
+            "pressure_form": '"tensile_control"'}
 COMPONENT_CHOICES = {"kernel": "wendland_c2", "eos": "linear", "density": "continuity",
                      "integrator": "verlet", "viscosity": "morris", "shifting": "fickian"}
 
@@ -242,8 +243,9 @@ def test_every_simulation_field_is_configurable_or_deliberately_excluded(tmp_pat
         _, sim = config.load(write(tmp_path, BASE + f"[simulation]\n{key} = {value}\n")).build()
         expected = config.tomllib.loads(f"v = {value}")["v"]
         got = getattr(sim, key)
-        assert np.array_equal(np.asarray(got, dtype=object if key == "backend" else float),
-                              np.asarray(expected, dtype=object if key == "backend" else float)),\
+        text = key in ("backend", "pressure_form")
+        assert np.array_equal(np.asarray(got, dtype=object if text else float),
+                              np.asarray(expected, dtype=object if text else float)),\
             (key, got)
     for kind, name in COMPONENT_CHOICES.items():
         _, sim = config.load(write(tmp_path, BASE + f"[components.{kind}]\nname = \"{name}\"\n")
