@@ -126,8 +126,8 @@ class Simulation:
         The pressure term: ``"symmetric"``, eq. (12), or ``"tensile_control"``, eq. (12)
         on particles with ``p >= 0`` and the difference form ``-Σ_b m_b (p_b - p_a)/(ρ_a
         ρ_b) ∇_a W_ab`` on those with ``p < 0``, where eq. (12) pulls particles together
-        (:func:`~pysph_lite.motion.pressure_term`). The difference form conserves momentum
-        only between particles of equal pressure.
+        (:func:`~pysph_lite.motion.pressure_term`). The difference form is not
+        antisymmetric: momentum is conserved to round-off only while no ``p`` is negative.
     dt:
         Fixed time step, s; None chooses it from the stability limits at every step.
     cfl, viscous_factor, force_factor:

@@ -85,8 +85,8 @@ def test_tensile_control_does_not_feel_a_uniform_negative_pressure():
     assert np.abs(a_tic).max() < 1e-12
 
 
-def test_tensile_control_conserves_momentum_where_pressures_agree_in_sign():
-    # With every p > 0 each pair's forces are equal and opposite; with p of both signs the
+def test_tensile_control_conserves_momentum_only_while_no_pressure_is_negative():
+    # With every p > 0 each pair's forces are equal and opposite; where p < 0 the
     # difference form is not antisymmetric, and the total force is not zero (this is what
     # the docstring of Simulation.pressure_form warns of).
     pos = box("tensile_control", RHO0, p_background=1.0)
