@@ -196,7 +196,7 @@ def test_a_failed_write_in_a_convergence_study_is_clean(tmp_path, monkeypatch, c
 
 # ---- an error in the code -----------------------------------------------------------------------
 def test_an_error_in_a_measurement_stops_the_run_as_failed(tmp_path, monkeypatch, capsys):
-    # A case's results raising at the third report time (a bug, as a division by zero in
+    # A case's results raising from the third report time on (a bug, as a division by zero in
     # a measurement once was): the error goes on with its traceback, summary.json says
     # 'failed' with the error, and the last checkpoint continues the run once it is fixed.
     from pysph_lite.cases.poiseuille import PoiseuilleCase
@@ -207,7 +207,7 @@ def test_an_error_in_a_measurement_stops_the_run_as_failed(tmp_path, monkeypatch
 
     def results(self, records, forces):
         calls["n"] += 1
-        if calls["n"] == 3:
+        if calls["n"] >= 3:
             raise ZeroDivisionError("float division by zero")
         return real(self, records, forces)
 
