@@ -286,7 +286,8 @@ class DFGCylinderCase(LatticeCase):
         particles together and towards the wall (the tensile instability), and with
         ``p_b = 0`` a run at D/Δ = 10 left the density band at t = 2.30 s, with 5 Pa
         at 5.02 s, and with 5 Pa and the density diffusion it ran to its end
-        (docs/open_boundaries.md).
+        (docs/open_boundaries.md). The Simulation setting ``pressure_form =
+        "tensile_control"`` removes that instability without a background pressure.
     cylinder_fit:
         Radius of the cylinder wall's fit in kernel supports (None: 1.5 with moving
         particles, whose noise a narrower fit amplifies; 1 on fixed points, which carry no
