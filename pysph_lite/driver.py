@@ -55,7 +55,7 @@ from . import registry, resources, rundir
 from .cases.base import Case
 from .config import RunConfig
 from .errors import ConfigurationError, OutputError, SimulationDiverged
-from .interrupt import StepInterrupt, is_interrupt
+from .interrupt import StepInterrupt, StepStop, is_interrupt
 from .io import FIELDS, SnapshotWriter
 from .output import atomic_write_text, write_json
 from .pipeline.compiling import watch
@@ -367,6 +367,14 @@ class PreparedRun:
                 if not is_interrupt(exc):
                     note("failed", f"{type(exc).__name__}: {exc}")
                     raise
+                if checkpointer is not None and isinstance(exc, StepStop):
+                    # stopped after a whole step: a checkpoint of it loses nothing (a
+                    # scheduler's time limit, say); a second Ctrl-C mid-step keeps the last
+                    try:
+                        checkpointer.save(sim)
+                    except OSError as again:
+                        log.error("the checkpoint at the stop could not be written: %s",
+                                  again.strerror)
                 finish("interrupted")
                 try:
                     if out is not None and self.writes and out.is_dir():

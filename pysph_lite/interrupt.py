@@ -7,8 +7,9 @@ A SIGINT that arrives while compiled (numba) code runs turns into a
 While a run steps, :class:`StepInterrupt` replaces Python's SIGINT handler by
 one that only records the request; its step observer then raises
 ``KeyboardInterrupt`` after the step in progress, in plain Python, so that
-the run stops with its state at a step boundary on both paths. A second
-Ctrl-C interrupts at once. The previous handler is restored afterwards.
+the run stops with its state at a step boundary on both paths, where a run
+that writes checkpoints writes one more. A second Ctrl-C interrupts at once.
+The previous handler is restored afterwards.
 
 SIGTERM, which batch schedulers and ``kill`` send, is taken the same way when
 its handler is the default (which would end the process with nothing written):
@@ -30,6 +31,11 @@ import attrs
 #: The signals taken, each with the handler it must have for the run to take it over.
 _DEFAULTS: dict[int, Any] = {signal.SIGINT: signal.default_int_handler,
                              signal.SIGTERM: signal.SIG_DFL}
+
+
+class StepStop(KeyboardInterrupt):
+    """The stop a Ctrl-C or SIGTERM asked for, raised after a whole step: the state is at
+    a step boundary, so a checkpoint of it continues the run exactly."""
 
 
 @attrs.define(eq=False)
@@ -75,10 +81,10 @@ class StepInterrupt:
             print(f"\npysph-lite: {what}", file=sys.stderr, flush=True)
 
     def __call__(self, sim: Any) -> None:
-        """Step observer: raise ``KeyboardInterrupt`` if a Ctrl-C or SIGTERM came during the
-        step."""
+        """Step observer: raise :class:`StepStop` (a ``KeyboardInterrupt``) if a Ctrl-C or
+        SIGTERM came during the step."""
         if self.requested:
-            raise KeyboardInterrupt
+            raise StepStop
 
 
 def is_interrupt(exc: BaseException) -> bool:
@@ -93,4 +99,4 @@ def is_interrupt(exc: BaseException) -> bool:
     return False
 
 
-__all__ = ["StepInterrupt", "is_interrupt"]
+__all__ = ["StepInterrupt", "StepStop", "is_interrupt"]

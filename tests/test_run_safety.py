@@ -297,15 +297,23 @@ def test_ctrl_c_in_process_stops_at_a_step_boundary(tmp_path, ctrl_c_enabled):
     cfg = RunConfig(case="poiseuille", preset="morris", parameters={"ny": 11, "nx": 11},
                     t_end=0.2, plot=False, checkpoint=CheckpointSpec(every_steps=7),
                     snapshots=SnapshotSpec(every=5, formats=("npz",)))
+    run, ref = tmp_path / "run", tmp_path / "ref"
 
     def ctrl_c(sim):
         if sim.step_count == 12:
             os.kill(os.getpid(), signal.SIGINT)
 
     with pytest.raises(KeyboardInterrupt):
-        driver.execute(cfg, tmp_path, step_observers=[ctrl_c])
-    summary = json.loads((tmp_path / "summary.json").read_text())
+        driver.execute(cfg, run, step_observers=[ctrl_c])
+    summary = json.loads((run / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] == 12
+    # the stop wrote a checkpoint of step 12 (the periodic ones are at steps 7 and 14):
+    # nothing done before the stop is lost, and the run continues exactly from it
+    assert ckpt.read(run / ckpt.CHECKPOINT_NAME).meta["step"] == 12
+    assert summary["checkpoints"] == 2
+    assert main(["resume", str(run), "-q"]) == 0
+    driver.execute(cfg, ref)
+    same_final_state(ref, run)
 
 
 def _ctrl_c_run(out: Path, args: list[str], signum: int = signal.SIGINT) -> tuple[int, str]:

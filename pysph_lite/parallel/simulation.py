@@ -623,7 +623,7 @@ class DistributedSimulation:
         same step. An error on one process only ends the job (MPI abort); divergence and
         interrupts stop every process together.
         """
-        from ..interrupt import StepInterrupt
+        from ..interrupt import StepInterrupt, StepStop
         from ..io import SnapshotWriter
 
         world = self.world
@@ -645,7 +645,7 @@ class DistributedSimulation:
 
         def after_step(local: Simulation) -> None:
             if stops and world.any(any(s.requested for s in stops)):
-                raise mark_collective(KeyboardInterrupt())
+                raise mark_collective(StepStop())
             for obs in others:
                 owner = getattr(obs, "__self__", None)
                 if isinstance(owner, SnapshotWriter):
