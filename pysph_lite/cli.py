@@ -25,6 +25,8 @@ one after the other in this process.
 Exit status: 0 done, 1 a check failed (``validate``), some runs of a sweep did not
 complete, or a worker died, 2 bad input (nothing was written), 3 the run diverged, 4 a
 result could not be written (disk full, permissions), 130 interrupted (Ctrl-C, SIGTERM).
+An error in the code itself ends ``run`` and ``resume`` with status 1 and its traceback,
+``summary.json`` saying ``failed``.
 """
 
 from __future__ import annotations

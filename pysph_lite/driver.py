@@ -28,10 +28,11 @@ fields, in every available format), marks ``summary.json`` as diverged with
 the error message, keeps every file written before, and re-raises
 :class:`~pysph_lite.errors.SimulationDiverged`. Ctrl-C or SIGTERM stops it at the next
 step boundary (``interrupted``, on the numpy and the compiled path alike;
-:mod:`pysph_lite.interrupt`). A file that cannot be written stops it with
-``failed`` and the reason in ``summary.json`` (if that can still be written)
-and raises :class:`~pysph_lite.errors.OutputError`; the checkpoint on disk
-is then the last whole one.
+:mod:`pysph_lite.interrupt`), and a run that writes checkpoints writes one of that
+step. A file that cannot be written stops it with ``failed`` and the reason in
+``summary.json`` (if that can still be written) and raises
+:class:`~pysph_lite.errors.OutputError`; the checkpoint on disk is then the last whole
+one.
 """
 
 from __future__ import annotations
