@@ -389,16 +389,14 @@ class PreparedRun:
                 error = _output_error(exc, out)
                 error.summary_written = note("failed", str(error))
                 raise error from None
-            except ConfigurationError as exc:
-                # A component refusing what it meets at the first evaluation (e.g. a wall
-                # with too few fluid neighbours): the run stops as failed, not as running.
-                note("failed", str(exc))
-                raise
             except Exception as exc:
-                # An error in the code (a component, a case's measurement): the run stops
-                # as failed too, with what it wrote and its last checkpoint, and the error
-                # goes on with its traceback.
-                note("failed", f"{type(exc).__name__}: {exc}")
+                # A component refusing what it meets at the first evaluation (e.g. a wall
+                # with too few fluid neighbours), or an error in the code (a component, a
+                # case's measurement): the run stops as failed, not as running, with what
+                # it wrote and its last checkpoint, and the error goes on (a code error's
+                # message names its type; its traceback follows).
+                note("failed", str(exc) if isinstance(exc, ConfigurationError)
+                     else f"{type(exc).__name__}: {exc}")
                 raise
         return recorder.summary
 
