@@ -228,7 +228,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_resume(args: argparse.Namespace) -> int:
     from .driver import prepare_resume
 
-    run = prepare_resume(args.directory)
+    run = prepare_resume(args.directory, args.t_end)
     progress = not args.quiet and sys.stderr.isatty()
     if not args.quiet:
         what = "already complete" if run.already_complete else "resuming"
@@ -537,6 +537,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     res = sub.add_parser("resume", help="continue a run from the checkpoint in its directory")
     res.add_argument("directory", metavar="DIR", help="output directory of the run")
+    res.add_argument("--t-end", type=float, metavar="T",
+                     help="continue to T seconds instead of the run's end time (a completed "
+                          "run too; the case's report times follow the former end)")
     res.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     res.set_defaults(func=cmd_resume)
 

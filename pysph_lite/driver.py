@@ -423,6 +423,8 @@ class PreparedRun:
                 self.writer.start(self.sim)
         else:
             rundir.remove_temporaries(self.out, *folders)
+            # the same configuration, or the one continued to a new end time
+            atomic_write_text(self.out / CONFIG_NAME, self.config_text)
             if self.writer is not None and self.writer.entries:
                 self.writer.rewrite_indexes()
         if hasattr(self.sim, "barrier"):
@@ -479,7 +481,7 @@ class PreparedRun:
 
 def prepare(cfg: RunConfig, out: str | os.PathLike[str] | None, *, overwrite: bool = False,
             state: ckpt.Checkpoint | None = None, option: str = "the output directory",
-            case: Case | None = None) -> PreparedRun:
+            case: Case | None = None, config_text: str | None = None) -> PreparedRun:
     """Check everything about a run before it touches its output directory.
 
     The configuration and the case's parameters, the memory the run needs and
@@ -491,7 +493,8 @@ def prepare(cfg: RunConfig, out: str | os.PathLike[str] | None, *, overwrite: bo
     checked against the rebuilt Simulation here. ``option`` names the output
     directory's source in messages (e.g. ``--out``). ``case`` is the case object
     if the caller has one (the Python API); ``out`` None runs without writing
-    anything.
+    anything. ``config_text`` replaces a resumed run's stored configuration (that
+    of ``cfg``, continued to another end time by :func:`prepare_resume`).
 
     This is the one path every run takes: ``pysph-lite run``, ``resume``,
     ``convergence`` and ``validate``, and :func:`pysph_lite.runner.run_case`.
@@ -538,7 +541,7 @@ def prepare(cfg: RunConfig, out: str | os.PathLike[str] | None, *, overwrite: bo
     from .parallel.checkpoint import for_this_process
 
     state = run.state = for_this_process(state, out, getattr(sim, "world", None))
-    run.config_text = state.meta["config"]
+    run.config_text = state.meta["config"] if config_text is None else config_text
     run.restarts = _meta_number(state.meta, "restarts", True, source) + 1
     run.ckpt_before = _meta_number(state.meta, "checkpoint_time_s", False, source)
     run.ckpt_count = _meta_number(state.meta, "checkpoints", True, source)
@@ -662,22 +665,51 @@ def read_checkpoint(out: str | os.PathLike[str]) -> tuple[RunConfig, ckpt.Checkp
     return cfgmod.loads(text, source=f"the configuration in {path}"), state
 
 
-def prepare_resume(out: str | os.PathLike[str]) -> PreparedRun:
-    """:func:`prepare` for continuing the run in ``out`` from its checkpoint."""
+def prepare_resume(out: str | os.PathLike[str], t_end: float | None = None) -> PreparedRun:
+    """:func:`prepare` for continuing the run in ``out`` from its checkpoint; with ``t_end``
+    (s), to that time instead of the configuration's end time (:func:`resume`)."""
     cfg, state = read_checkpoint(out)
-    return prepare(cfg, out, state=state)
+    if t_end is None:
+        return prepare(cfg, out, state=state)
+    if isinstance(t_end, bool) or not isinstance(t_end, (int, float)) \
+            or not math.isfinite(t_end) or t_end <= 0:
+        raise ConfigurationError(f"the end time to continue to must be a finite time > 0 "
+                                 f"(s), got {t_end!r}")
+    case = cfg.make_case()
+    before = cfg.t_end if cfg.t_end is not None else case.default_t_end
+    data = cfgmod.tomllib.loads(state.meta["config"])
+    data["run"]["t_end"] = float(t_end)
+    if cfg.report_times is not None:
+        # the run's report times, then the case's own beyond its former end
+        data["run"]["report_times"] = [
+            *(t for t in cfg.report_times if t <= t_end),
+            *(t for t in report_times(case, t_end) if t > before)]
+    text = cfgmod.dumps(data)
+    run = prepare(cfgmod.loads(text, source=f"the configuration of {str(out)!r} continued "
+                                            f"to t = {t_end:g} s"),
+                  out, state=state, config_text=text)
+    if run.sim.t >= t_end:
+        raise ConfigurationError(
+            f"cannot continue the run in {str(out)!r} to t = {t_end:g} s: its checkpoint is "
+            f"at t = {run.sim.t:g} s already; give a later end time")
+    return run
 
 
-def resume(out: str | os.PathLike[str], *, progress: bool = False,
+def resume(out: str | os.PathLike[str], *, t_end: float | None = None, progress: bool = False,
            step_observers: Sequence[Callable[[Simulation], Any]] = ()) -> dict[str, Any]:
     """Continue the run in ``out`` from its checkpoint, with the configuration stored there.
 
     The final state is bit for bit the one the run would have reached
     uninterrupted; summary, profiles, snapshots and the ParaView index are
     carried on from the checkpoint. A run whose checkpoint was written at its
-    end is left as it is (nothing is rewritten).
+    end is left as it is (nothing is rewritten), unless ``t_end`` (s) continues it:
+    to that time instead of the configuration's end, which ``config.resolved.toml``
+    and later checkpoints then record, with the case's report times beyond the former
+    end (a shedding that has not settled by the end of a long run, say). The state
+    at ``t_end`` is bit for bit that of a run configured to end there.
     """
-    return prepare_resume(out).execute(progress=progress, step_observers=step_observers)
+    return prepare_resume(out, t_end).execute(progress=progress,
+                                              step_observers=step_observers)
 
 
 def _last_snapshot(out: Path, sim: Simulation, writer: SnapshotWriter | None

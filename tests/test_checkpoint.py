@@ -16,6 +16,7 @@ import pytest
 
 import pysph_lite as sl
 from pysph_lite import checkpoint as ckpt
+from pysph_lite import config as cfgmod
 from pysph_lite import driver
 from pysph_lite.boundaries import PeriodicBoundary
 from pysph_lite.cases.poiseuille import PoiseuilleCase
@@ -289,3 +290,33 @@ def test_interrupted_run_says_so(tmp_path):
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] == 12
     assert driver.resume(tmp_path)["status"] == "completed"
+
+
+def test_a_completed_run_continues_to_a_later_end_time(tmp_path, capsys):
+    # resume(t_end=...) carries a finished run on: its state, files and summary are those of
+    # a run configured to the later end with the same report times (the run's own, then the
+    # case's beyond its former end), and config.resolved.toml says so.
+    from pysph_lite.runner import report_times
+
+    case = PoiseuilleCase(ny=11, nx=11)
+    times = report_times(case, 0.2) + [t for t in report_times(case, 0.35) if t > 0.2]
+    ref, run = tmp_path / "ref", tmp_path / "run"
+    driver.execute(small_config(t_end=0.35, report_times=tuple(times)), ref)
+    driver.execute(small_config(), run)
+    assert final_checkpoint(run).meta["step"] < final_checkpoint(ref).meta["step"]
+    summary = driver.resume(run, t_end=0.35)
+    assert summary["status"] == "completed" and summary["restarts"] == 1
+    assert_same_run(ref, run)
+    resolved = cfgmod.tomllib.loads((run / "config.resolved.toml").read_text())["run"]
+    assert resolved["t_end"] == 0.35 and resolved["report_times"] == times
+    # and now it is complete at 0.35 s: an end time not after its checkpoint is refused
+    with pytest.raises(sl.ConfigurationError, match=r"to t = 0.3 s: its checkpoint is at "
+                                                     r"t = 0.35 s already"):
+        driver.resume(run, t_end=0.3)
+    for bad in (float("nan"), -1.0, 0.0):
+        with pytest.raises(sl.ConfigurationError, match=r"finite time > 0 \(s\), got"):
+            driver.resume(run, t_end=bad)
+    assert driver.resume(run)["steps"] == final_checkpoint(ref).meta["step"]
+    capsys.readouterr()
+    assert main(["resume", str(run), "--t-end", "0.2", "-q"]) == 2
+    assert "its checkpoint is at t = 0.35 s already" in capsys.readouterr().err
