@@ -249,9 +249,8 @@ def test_dfg_background_pressure_leaves_the_benchmark_quantities_unchanged():
     from pysph_lite.boundaries.open import NonReflectingOutlet
     from pysph_lite.cases.dfg import DFGCylinderCase
 
-    case = DFGCylinderCase(benchmark="2D-2", n=10)
+    case = DFGCylinderCase(benchmark="2D-2", n=10, p_background=5.0)
     assert case.background_pressure == 5.0
-    assert DFGCylinderCase(benchmark="2D-1", n=10).background_pressure == 0.0
     sim = case.build()
     assert sim.eos.p_background == 5.0
     assert sim.eos.pressure(np.array([1.0]))[0] == 5.0
@@ -270,6 +269,33 @@ def test_dfg_background_pressure_leaves_the_benchmark_quantities_unchanged():
     assert after[1] == pytest.approx(before[1], abs=1e-12) and before[1] > 0.5
     with pytest.raises(ConfigurationError, match=r"p_background must be a finite number >= 0"):
         DFGCylinderCase(benchmark="2D-2", p_background=-1.0)
+
+
+def test_dfg_2d2_runs_the_tensile_control_without_a_background_pressure(tmp_path):
+    # 2D-2's defaults: the pressure term's tensile-instability control, the density's
+    # relaxation towards summation density (τ = 0.05 s) and p_b = 0, which the outlet holds;
+    # 2D-1 keeps eq. (12) and neither. A [simulation] pressure_form replaces the case's.
+    from pysph_lite.boundaries.open import NonReflectingOutlet
+    from pysph_lite.cases.dfg import DFGCylinderCase
+    from pysph_lite.config import RunConfig, tomllib
+
+    sim = DFGCylinderCase(benchmark="2D-2", n=10).build()
+    assert sim.pressure_form == "tensile_control"
+    assert sim.density.relaxation == 0.05 and sim.eos.p_background == 0.0
+    assert [b.pressure for b in sim.boundaries if isinstance(b, NonReflectingOutlet)] == [0.0]
+    sim = DFGCylinderCase(benchmark="2D-1", n=10).build()
+    assert sim.pressure_form == "symmetric" and sim.density.relaxation == 0.0
+    assert sim.eos.p_background == 0.0
+    cfg = RunConfig.parse({"case": {"name": "dfg", "parameters": {"benchmark": "2D-2",
+                                                                   "n": 10}},
+                           "simulation": {"pressure_form": "symmetric"}})
+    assert cfg.build()[1].pressure_form == "symmetric"
+    out = tmp_path / "sym"
+    assert main(["run", "dfg", "--benchmark", "2D-2", "--set", "n=10", "--set",
+                 "pressure_form=symmetric", "--t-end", "0.01", "--out", str(out), "-q",
+                 "--no-plot"]) == 0
+    resolved = tomllib.loads((out / "config.resolved.toml").read_text())
+    assert resolved["simulation"]["pressure_form"] == "symmetric"
 
 
 def _shedding_inputs(case, t, cd, cl, dp, **profile):
@@ -425,10 +451,10 @@ def test_dfg_section_flux_is_exact_for_a_velocity_quadratic_in_x_and_y():
 
 
 @pytest.mark.parametrize(("options", "wall", "t_end"), [
-    ({"plate_wall": "adami_wall"}, "AdamiWall", 1.0),
-    ({"density_rate": "volume"}, "ExtrapolatedWall", 1.5),
-    ({"density_relaxation": 0.2}, "ExtrapolatedWall", 1.5),
-], ids=["adami-plates", "volume-rate", "relaxation"])
+    ({"plate_wall": "adami_wall", "density_relaxation": 0.0}, "AdamiWall", 1.0),
+    ({"density_rate": "volume", "density_relaxation": 0.0}, "ExtrapolatedWall", 1.5),
+    ({}, "ExtrapolatedWall", 1.5),
+], ids=["adami-plates", "volume-rate", "defaults"])
 def test_dfg_channel_without_the_cylinder_keeps_its_volume(options, wall, t_end):
     # 2D-2's channel, inflow and outlet without the cylinder (Re = 100, D/Δ = 10), to the
     # end of the 1 s ramp or half a second beyond. The exact flow fills the channel and
@@ -437,13 +463,14 @@ def test_dfg_channel_without_the_cylinder_keeps_its_volume(options, wall, t_end)
     # length, so it is within 0.5 % of the channel's area. The flux may ring with the
     # channel's acoustic modes: a density swing of Ma² ≈ 0.5 % over the quarter-wave
     # period 4 L/c ≈ 0.4 s stores about 3.5 % of U H along the channel, so the flux is
-    # within 6 %. With the defaults (mls_wall on the plates, the shift's density rate
-    # "field") the fluid next to the plates flows off them while the shift keeps its
-    # particles in place, a volume source: 1 % of the volume lost by t = 1 s, 2 % by
-    # 1.5 s, and the flux 9.5 % high at the outlet at 1 s (docs/open_boundaries.md).
-    # adami_wall on the plates, the density rate "volume" (the particles' densities follow
-    # their shifted motion) or the density's relaxation towards summation density over
-    # τ = 0.2 s (their volumes tied to their spacing) removes it.
+    # within 6 %. With mls_wall on the plates, the shift's density rate "field" and no
+    # relaxation of the density (density_relaxation=0) the fluid next to the plates flows
+    # off them while the shift keeps its particles in place, a volume source: 1 % of the
+    # volume lost by t = 1 s, 2 % by 1.5 s, and the flux 9.5 % high at the outlet at 1 s
+    # (docs/open_boundaries.md). adami_wall on the plates, the density rate "volume" (the
+    # particles' densities follow their shifted motion) or the defaults' relaxation
+    # towards summation density over τ = 0.05 s (their volumes tied to their spacing)
+    # removes it.
     from pysph_lite.boundaries import WallBoundary
     from pysph_lite.cases.dfg import DFGCylinderCase
 
@@ -472,8 +499,8 @@ def test_dfg_refuses_fixed_points_for_the_shedding_benchmark():
 
 def test_dfg_gives_its_preset_values_only_to_components_that_take_them():
     # Summation density integrates no rate, and p = c²ρ has its own background c²ρ0: 2D-2's
-    # δ = 0.05 and p_b = 5 Pa do not apply to them, the outlet then holds p(ρ0), and a value
-    # that is asked for is refused with the components that take one.
+    # δ = 0.05 and τ = 0.05 s do not apply to the first, the outlet then holds p(ρ0), and a
+    # value that is asked for is refused with the components that take one.
     from pysph_lite.boundaries.open import NonReflectingOutlet
     from pysph_lite.cases.dfg import DFGCylinderCase
     from pysph_lite.density.builtin import SummationDensity
@@ -482,9 +509,10 @@ def test_dfg_gives_its_preset_values_only_to_components_that_take_them():
         return [b.pressure for b in sim.boundaries if isinstance(b, NonReflectingOutlet)]
 
     sim = DFGCylinderCase(benchmark="2D-2", n=10).build()
-    assert sim.density.diffusion == 0.05 and outlet_pressure(sim) == [5.0]
+    assert sim.density.diffusion == 0.05 and sim.density.relaxation == 0.05
+    assert outlet_pressure(sim) == [0.0]
     case = DFGCylinderCase(benchmark="2D-2", n=10, density="summation", eos="isothermal")
-    assert case.density_diffusion == 0.0 and case.background_pressure == 0.0
+    assert case.density_diffusion == 0.0 and case.relaxation_time == 0.0
     sim = case.build()
     assert isinstance(sim.density, SummationDensity)
     assert outlet_pressure(sim) == [pytest.approx(sim.eos.c**2 * 1.0, rel=1e-14)]

@@ -31,7 +31,7 @@ high-accuracy values of later finite-element computations, are shipped in
   (:class:`~pysph_lite.boundaries.open.VelocityInlet`, the parabolic profile
   ramped up from rest over ``ramp`` seconds), those with ``x > 2.2`` the
   outlet's (:class:`~pysph_lite.boundaries.open.NonReflectingOutlet` about
-  the background pressure ``p_b``: 0 for 2D-1, 5 Pa for 2D-2); ``L_b`` is the
+  the equation of state's background pressure ``p_b``, 0 by default); ``L_b`` is the
   kernel's support plus the exchange lag (a quarter spacing), rounded up to whole
   spacings.
 * Walls: ``mls_wall`` (quadratic extrapolation that meets no-slip on the
@@ -42,7 +42,9 @@ high-accuracy values of later finite-element computations, are shipped in
   (Mach number about 0.07 on the fastest streamline), the consistent
   operators of the channel cases (quadratic-fit divergence and Laplacian),
   Lagrangian particles kept ordered by Fickian shifting (preset ``default``); for
-  2D-2 a background pressure and density diffusion (``p_background``, ``diffusion``).
+  2D-2 density diffusion (``diffusion``), the density's relaxation towards summation
+  density (``density_relaxation``) and the pressure term's tensile-instability control
+  (the Simulation setting ``pressure_form``), with no background pressure.
 * Preset ``eulerian``, for 2D-1 only: the same on fixed points
   (:class:`~pysph_lite.shifting.eulerian.EulerianFrame`). No particle disorder
   next to the walls and nothing created or deleted at the open ends (their
@@ -273,21 +275,24 @@ class DFGCylinderCase(LatticeCase):
         not take the preset's δ, and refuses one that is set.
     density_relaxation:
         ``τ`` of the density scheme's relaxation towards summation density, s
-        (:func:`~pysph_lite.density.builtin.relaxation_term`; None or 0: none). It ties
-        the particles' volumes to their spacing, which the fitted divergence of consistent
-        continuity does not see (docs/open_boundaries.md, 2D-2). Moving particles only,
-        and a density scheme that integrates a rate.
+        (:func:`~pysph_lite.density.builtin.relaxation_term`; None: 0.05 s for 2D-2, a
+        sixth of the shedding period, none for 2D-1; 0: none). It ties the particles'
+        volumes to their spacing, which the fitted divergence of consistent continuity
+        does not see: without it the fluid's particle count drifts, and c_D with it
+        (docs/open_boundaries.md, 2D-2). Moving particles only, and a density scheme
+        that integrates a rate (one without takes none).
     p_background:
         Background pressure ``p_b`` of the equation of state, which the outlet also holds
-        as its reference pressure, Pa (None: 0 for 2D-1; 5 Pa for 2D-2, twice the
-        benchmark's Δp). It shifts the pressure without changing its gradient, the
-        force on the closed cylinder or Δp, and raises it where the flow is fastest and
-        in the wake: there the symmetric pressure term of eq. (12) with ``p < 0`` pulls
-        particles together and towards the wall (the tensile instability), and with
-        ``p_b = 0`` a run at D/Δ = 10 left the density band at t = 2.30 s, with 5 Pa
-        at 5.02 s, and with 5 Pa and the density diffusion it ran to its end
-        (docs/open_boundaries.md). The Simulation setting ``pressure_form =
-        "tensile_control"`` removes that instability without a background pressure.
+        as its reference pressure, Pa (None: 0). It shifts the pressure without changing
+        its gradient, the force on the closed cylinder or Δp. With the symmetric pressure
+        term of eq. (12) (the Simulation's default ``pressure_form``), 2D-2 needs one: its
+        pressure is negative where the flow is fastest and in the wake, and eq. (12) there
+        pulls particles together and towards the wall (the tensile instability; with
+        ``p_b = 0`` a run at D/Δ = 10 left the density band at t = 2.30 s). The drag
+        then moves with ``p_b`` and with ``density_relaxation``'s τ, about 2.4 % per
+        pascal (docs/open_boundaries.md). 2D-2's default pressure term, the
+        tensile-instability control (``pressure_form = "tensile_control"``), has no
+        such instability and takes none.
     cylinder_fit:
         Radius of the cylinder wall's fit in kernel supports (None: 1.5 with moving
         particles, whose noise a narrower fit amplifies; 1 on fixed points, which carry no
@@ -473,19 +478,31 @@ class DFGCylinderCase(LatticeCase):
     @property
     def relaxation_time(self) -> float:
         """``τ`` of the density's relaxation towards summation density in force, s
-        (``density_relaxation``; 0: none, also for a density scheme without one, which
-        refuses a value that is set)."""
-        return float(self.density_relaxation or 0.0)
+        (``density_relaxation``; unset, 0.05 s for 2D-2 and none for 2D-1; none for a
+        density scheme without one, which refuses a value that is set)."""
+        if not _takes("density", self.choice("density"), "relaxation"):
+            return 0.0
+        if self.density_relaxation is not None:
+            return float(self.density_relaxation)
+        return 0.05 if self.benchmark == "2D-2" else 0.0
 
     @property
     def background_pressure(self) -> float:
         """The equation of state's ``p_b`` and the outlet's reference pressure, Pa
-        (``p_background``; 0 for an equation of state without one)."""
-        if not _takes("eos", self.choice("eos"), "p_background"):
-            return 0.0
-        if self.p_background is not None:
-            return float(self.p_background)
-        return 5.0 if self.benchmark == "2D-2" else 0.0
+        (``p_background``; 0 by default, and for an equation of state without one, which
+        refuses a value that is set)."""
+        return float(self.p_background or 0.0)
+
+    @property
+    def pressure_form(self) -> str:
+        """The form of the pressure term the case's Simulation gets
+        (:attr:`~pysph_lite.simulation.Simulation.pressure_form`; the setting
+        ``pressure_form`` of ``[simulation]`` or ``--set`` replaces it): for 2D-2 the
+        tensile-instability control, which lets it run without a background pressure and
+        leaves the drag hardly moving with ``density_relaxation``'s τ (St and the periodic
+        part of c_D max −0.2 and −1.3 % at D/Δ = 10, +3.8 and −6.4 % at 20,
+        docs/open_boundaries.md); eq. (12) for 2D-1, whose results were measured with it."""
+        return "tensile_control" if self.benchmark == "2D-2" else "symmetric"
 
     @property
     def cylinder_fit_radius(self) -> float:
@@ -599,6 +616,7 @@ class DFGCylinderCase(LatticeCase):
             "integrator": registry.create("integrators", self.choice("integrator")),
             "xsph": float(self.choice("xsph")),
             "shifting": self._shifting(),
+            "pressure_form": self.pressure_form,
             "dt": self.dt,
             "bounds": (np.array([-lb, 0.0]), np.array([LENGTH + lb, HEIGHT])),
         }
