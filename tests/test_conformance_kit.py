@@ -15,7 +15,7 @@ import pytest
 from pysph_lite.boundaries import FixedWall
 from pysph_lite.cases.base import CaseSize, ValidationRun
 from pysph_lite.cases.poiseuille import PoiseuilleCase
-from pysph_lite.corrections import ShepardCorrection
+from pysph_lite.corrections import GradientCorrection, ShepardCorrection
 from pysph_lite.density import ContinuityDensity, DensityScheme
 from pysph_lite.eos import LinearEOS
 from pysph_lite.integrators import SymplecticEuler
@@ -110,6 +110,15 @@ class LeakyWall(FixedWall):
         super().set_velocity(ctx)
         near = np.flatnonzero(ctx.particles.fluid)[:5]
         ctx.particles.v[near] *= 0.5
+
+
+@attrs.frozen
+class GradientGivingUp(GradientCorrection):
+    """The gradient correction, reporting every particle degenerate."""
+
+    def factors(self, ctx):
+        f = super().factors(ctx)
+        return attrs.evolve(f, ok=np.zeros_like(f.ok))
 
 
 @attrs.frozen
@@ -261,6 +270,27 @@ def test_wall_that_does_not_continue_shear_fields():
 def test_correction_claiming_a_higher_order():
     with pytest.raises(ConformanceError, match=r"ShepardClaimingGradients.*= I fails"):
         check_correction(ShepardClaimingGradients, max_examples=5)
+
+
+def test_correction_degenerate_only_where_the_neighbours_do_not_span():
+    # A corner particle of a cut set with one neighbour has a singular moment matrix: the
+    # gradient correction leaves it uncorrected and says so, which the kit accepts (it
+    # checks the identities on the others); reporting particles whose neighbours span the
+    # dimensions degenerate is refused.
+    from pysph_lite import Particles
+    from pysph_lite.testing import build_evaluation
+    from pysph_lite.testing.corrections import _spanning
+
+    x = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [2.0, 0.5], [4.4, 0.5]])
+    p = Particles(x=x, v=np.zeros_like(x), m=np.full(6, 1000.0), rho=np.full(6, 1000.0),
+                  fluid=np.ones(6, bool))
+    ctx = build_evaluation(p, CubicSpline(dim=2), 1.25, LinearEOS(c=1.0, rho0=1000.0))
+    assert _spanning(ctx.pairs, p.m / p.rho, 6, 2).tolist() == [True] * 5 + [False]
+    assert GradientCorrection().factors(ctx).ok.tolist() == [True] * 5 + [False]
+    assert check_correction(GradientCorrection, dims=(2,), max_examples=10)
+    with pytest.raises(ConformanceError, match=r"GradientGivingUp.*reported degenerate "
+                                               r"\(their neighbours span the dimensions\)"):
+        check_correction(GradientGivingUp, dims=(2,), max_examples=5)
 
 
 @pytest.mark.parametrize("kernel", ["cubic_spline", "quintic_spline", "wendland_c4"])
