@@ -271,10 +271,11 @@ def test_dfg_background_pressure_leaves_the_benchmark_quantities_unchanged():
         DFGCylinderCase(benchmark="2D-2", p_background=-1.0)
 
 
-def test_dfg_2d2_runs_the_tensile_control_without_a_background_pressure(tmp_path):
-    # 2D-2's defaults: the pressure term's tensile-instability control, the density's
-    # relaxation towards summation density (τ = 0.05 s) and p_b = 0, which the outlet holds;
-    # 2D-1 keeps eq. (12) and neither. A [simulation] pressure_form replaces the case's.
+def test_dfg_runs_the_tensile_control_without_a_background_pressure(tmp_path):
+    # The defaults on moving particles, for both benchmarks: the pressure term's
+    # tensile-instability control, the density's relaxation towards summation density
+    # (τ = 0.05 s) and p_b = 0, which the outlet holds; on fixed points (2D-1's eulerian
+    # preset) eq. (12) and no relaxation. A [simulation] pressure_form replaces the case's.
     from pysph_lite.boundaries.open import NonReflectingOutlet
     from pysph_lite.cases.dfg import DFGCylinderCase
     from pysph_lite.config import RunConfig, tomllib
@@ -284,6 +285,9 @@ def test_dfg_2d2_runs_the_tensile_control_without_a_background_pressure(tmp_path
     assert sim.density.relaxation == 0.05 and sim.eos.p_background == 0.0
     assert [b.pressure for b in sim.boundaries if isinstance(b, NonReflectingOutlet)] == [0.0]
     sim = DFGCylinderCase(benchmark="2D-1", n=10).build()
+    assert sim.pressure_form == "tensile_control" and sim.density.relaxation == 0.05
+    assert sim.eos.p_background == 0.0
+    sim = DFGCylinderCase(benchmark="2D-1", preset="eulerian", n=10).build()
     assert sim.pressure_form == "symmetric" and sim.density.relaxation == 0.0
     assert sim.eos.p_background == 0.0
     cfg = RunConfig.parse({"case": {"name": "dfg", "parameters": {"benchmark": "2D-2",

@@ -41,10 +41,11 @@ high-accuracy values of later finite-element computations, are shipped in
 * Fluid: weakly compressible, linear equation of state with ``c = 15 U_m``
   (Mach number about 0.07 on the fastest streamline), the consistent
   operators of the channel cases (quadratic-fit divergence and Laplacian),
-  Lagrangian particles kept ordered by Fickian shifting (preset ``default``); for
-  2D-2 density diffusion (``diffusion``), the density's relaxation towards summation
-  density (``density_relaxation``) and the pressure term's tensile-instability control
-  (the Simulation setting ``pressure_form``), with no background pressure.
+  Lagrangian particles kept ordered by Fickian shifting (preset ``default``), the
+  density's relaxation towards summation density (``density_relaxation``) and the
+  pressure term's tensile-instability control (the Simulation setting
+  ``pressure_form``), with no background pressure; for 2D-2 density diffusion
+  (``diffusion``).
 * Preset ``eulerian``, for 2D-1 only: the same on fixed points
   (:class:`~pysph_lite.shifting.eulerian.EulerianFrame`). No particle disorder
   next to the walls and nothing created or deleted at the open ends (their
@@ -275,12 +276,15 @@ class DFGCylinderCase(LatticeCase):
         not take the preset's δ, and refuses one that is set.
     density_relaxation:
         ``τ`` of the density scheme's relaxation towards summation density, s
-        (:func:`~pysph_lite.density.builtin.relaxation_term`; None: 0.05 s for 2D-2, a
-        sixth of the shedding period, none for 2D-1; 0: none). It ties the particles'
+        (:func:`~pysph_lite.density.builtin.relaxation_term`; None: 0.05 s with moving
+        particles, a sixth of 2D-2's shedding period, none on fixed points; 0: none). It
+        ties the particles'
         volumes to their spacing, which the fitted divergence of consistent continuity
         does not see: without it the fluid's particle count drifts, and c_D with it
         (docs/open_boundaries.md, 2D-2). Moving particles only, and a density scheme
-        that integrates a rate (one without takes none).
+        that integrates a rate (one without takes none). With the tensile control, 2D-1's
+        c_D at D/Δ = 10 and 20 is −3.0 and −0.1 % (−1.3 and +1.5 % with eq. (12) and no
+        relaxation).
     p_background:
         Background pressure ``p_b`` of the equation of state, which the outlet also holds
         as its reference pressure, Pa (None: 0). It shifts the pressure without changing
@@ -290,9 +294,9 @@ class DFGCylinderCase(LatticeCase):
         pulls particles together and towards the wall (the tensile instability; with
         ``p_b = 0`` a run at D/Δ = 10 left the density band at t = 2.30 s). The drag
         then moves with ``p_b`` and with ``density_relaxation``'s τ, about 2.4 % per
-        pascal (docs/open_boundaries.md). 2D-2's default pressure term, the
-        tensile-instability control (``pressure_form = "tensile_control"``), has no
-        such instability and takes none.
+        pascal (docs/open_boundaries.md). The default pressure term with moving
+        particles, the tensile-instability control (``pressure_form =
+        "tensile_control"``), has no such instability and takes none.
     cylinder_fit:
         Radius of the cylinder wall's fit in kernel supports (None: 1.5 with moving
         particles, whose noise a narrower fit amplifies; 1 on fixed points, which carry no
@@ -478,13 +482,14 @@ class DFGCylinderCase(LatticeCase):
     @property
     def relaxation_time(self) -> float:
         """``τ`` of the density's relaxation towards summation density in force, s
-        (``density_relaxation``; unset, 0.05 s for 2D-2 and none for 2D-1; none for a
-        density scheme without one, which refuses a value that is set)."""
+        (``density_relaxation``; unset, 0.05 s with moving particles and none on fixed
+        points; none for a density scheme without one, which refuses a value that is
+        set)."""
         if not _takes("density", self.choice("density"), "relaxation"):
             return 0.0
         if self.density_relaxation is not None:
             return float(self.density_relaxation)
-        return 0.05 if self.benchmark == "2D-2" else 0.0
+        return 0.0 if self.fixed_points else 0.05
 
     @property
     def background_pressure(self) -> float:
@@ -497,12 +502,14 @@ class DFGCylinderCase(LatticeCase):
     def pressure_form(self) -> str:
         """The form of the pressure term the case's Simulation gets
         (:attr:`~pysph_lite.simulation.Simulation.pressure_form`; the setting
-        ``pressure_form`` of ``[simulation]`` or ``--set`` replaces it): for 2D-2 the
-        tensile-instability control, which lets it run without a background pressure and
-        leaves the drag hardly moving with ``density_relaxation``'s τ (St and the periodic
-        part of c_D max −0.2 and −1.3 % at D/Δ = 10, +3.8 and −6.4 % at 20,
-        docs/open_boundaries.md); eq. (12) for 2D-1, whose results were measured with it."""
-        return "tensile_control" if self.benchmark == "2D-2" else "symmetric"
+        ``pressure_form`` of ``[simulation]`` or ``--set`` replaces it): with moving
+        particles the tensile-instability control, which lets 2D-2 run without a
+        background pressure and leaves its drag hardly moving with
+        ``density_relaxation``'s τ (St and the periodic part of c_D max −0.2 and −1.3 %
+        at D/Δ = 10, +2.9 and −5.2 % at 20; 2D-1's c_D −3.0 and −0.1 %,
+        docs/open_boundaries.md); eq. (12) on fixed points (preset ``eulerian``), whose
+        results were measured with it."""
+        return "symmetric" if self.fixed_points else "tensile_control"
 
     @property
     def cylinder_fit_radius(self) -> float:
