@@ -278,13 +278,12 @@ class DFGCylinderCase(LatticeCase):
         ``τ`` of the density scheme's relaxation towards summation density, s
         (:func:`~pysph_lite.density.builtin.relaxation_term`; None: 0.05 s with moving
         particles, a sixth of 2D-2's shedding period, none on fixed points; 0: none). It
-        ties the particles'
-        volumes to their spacing, which the fitted divergence of consistent continuity
-        does not see: without it the fluid's particle count drifts, and c_D with it
-        (docs/open_boundaries.md, 2D-2). Moving particles only, and a density scheme
-        that integrates a rate (one without takes none). With the tensile control, 2D-1's
-        c_D at D/Δ = 10 and 20 is −3.0 and −0.1 % (−1.3 and +1.5 % with eq. (12) and no
-        relaxation).
+        ties the particles' volumes to their spacing, which the fitted divergence of
+        consistent continuity does not see: without it the fluid's particle count
+        drifts, and c_D with it (docs/open_boundaries.md, 2D-2). Moving particles only,
+        and a density scheme that integrates a rate (one without takes none). With it and
+        the tensile control, 2D-1's c_D at D/Δ = 10 and 20 is −3.0 and −0.1 % (−1.3 and
+        +1.5 % with eq. (12) and no relaxation).
     p_background:
         Background pressure ``p_b`` of the equation of state, which the outlet also holds
         as its reference pressure, Pa (None: 0). It shifts the pressure without changing
