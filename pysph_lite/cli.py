@@ -35,7 +35,6 @@ import argparse
 import ast
 import atexit
 import logging
-import math
 import os
 import sys
 import threading
@@ -73,9 +72,7 @@ def _is_config(target: str) -> bool:
 
 
 def _time(option: str, value: float | None) -> float | None:
-    if value is not None and not (math.isfinite(value) and value > 0):
-        raise ConfigurationError(f"{option} must be a finite time > 0 (s), got {value!r}")
-    return value
+    return None if value is None else config.positive_time(option, value)
 
 
 def _float_list(text: str) -> list[float]:

@@ -147,6 +147,14 @@ def _positive_number(where: str, value: Any, optional: bool = True) -> float | N
     return float(value)
 
 
+def positive_time(where: str, value: Any) -> float:
+    """``value`` as a time in s, which must be finite and > 0 (``where`` names it)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value) or value <= 0:
+        raise ConfigurationError(f"{where} must be a finite time > 0 (s), got {value!r}")
+    return float(value)
+
+
 def _positive_int(where: str, value: Any) -> int | None:
     if value is None:
         return None
@@ -683,4 +691,5 @@ def resolve(cfg: RunConfig, case: Any, sim: Any, *, t_end: float,
 
 
 __all__ = ["COMPONENTS", "SIMULATION_KEYS", "CheckpointSpec", "RunConfig", "SnapshotSpec",
-           "check_components", "dumps", "load", "loads", "resolve", "versions"]
+           "check_components", "dumps", "load", "loads", "positive_time", "resolve",
+           "versions"]

@@ -671,10 +671,7 @@ def prepare_resume(out: str | os.PathLike[str], t_end: float | None = None) -> P
     cfg, state = read_checkpoint(out)
     if t_end is None:
         return prepare(cfg, out, state=state)
-    if isinstance(t_end, bool) or not isinstance(t_end, (int, float)) \
-            or not math.isfinite(t_end) or t_end <= 0:
-        raise ConfigurationError(f"the end time to continue to must be a finite time > 0 "
-                                 f"(s), got {t_end!r}")
+    t_end = cfgmod.positive_time("the end time to continue to", t_end)
     case = cfg.make_case()
     before = cfg.t_end if cfg.t_end is not None else case.default_t_end
     data = cfgmod.tomllib.loads(state.meta["config"])
@@ -687,7 +684,7 @@ def prepare_resume(out: str | os.PathLike[str], t_end: float | None = None) -> P
     text = cfgmod.dumps(data)
     run = prepare(cfgmod.loads(text, source=f"the configuration of {str(out)!r} continued "
                                             f"to t = {t_end:g} s"),
-                  out, state=state, config_text=text)
+                  out, state=state, case=case, config_text=text)
     if run.sim.t >= t_end:
         raise ConfigurationError(
             f"cannot continue the run in {str(out)!r} to t = {t_end:g} s: its checkpoint is "
