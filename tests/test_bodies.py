@@ -7,7 +7,13 @@ import pytest
 
 from pysph_lite import registry
 from pysph_lite.boundaries.periodic import PeriodicBoundary
-from pysph_lite.boundaries.walls import AdamiWall, ExtrapolatedWall, FixedWall, kabsch
+from pysph_lite.boundaries.walls import (
+    AdamiWall,
+    AngularPulse,
+    ExtrapolatedWall,
+    FixedWall,
+    kabsch,
+)
 from pysph_lite.errors import ConfigurationError
 from pysph_lite.forces import SurfaceQuadrature, body_forces
 from pysph_lite.geometry import Circle, Domain, Rectangle
@@ -82,6 +88,140 @@ def test_bad_motion_is_refused(kwargs, match):
     with pytest.raises(ConfigurationError, match=match):
         wall = FixedWall(indices=np.arange(1, p.n), **kwargs)
         wall.prepare(p)
+
+
+def test_angular_pulse_rises_and_falls_smoothly():
+    pulse = AngularPulse(peak=2.0, start=0.5, duration=0.4)
+    assert [pulse(t) for t in (0.0, 0.5, 0.9, 1.3)] == [0.0, 0.0, 0.0, 0.0]
+    assert pulse(0.7) == pytest.approx(2.0, rel=1e-15)
+    assert pulse(0.6) == pytest.approx(1.0, rel=1e-12)  # sin²(π/4)
+    # the rate is the derivative (central differences, error O(ε²) ~ 1e-9 relative)
+    eps = 1e-5
+    for t in (0.45, 0.52, 0.6, 0.7, 0.83, 0.95):
+        fd = (pulse(t + eps) - pulse(t - eps)) / (2 * eps)
+        assert pulse.rate(t) == pytest.approx(fd, rel=1e-7, abs=1e-9)
+    # continuous with its rate at both ends: no impulse on the fluid
+    # (ω grows as peak (π ε/duration)², its rate falls to 0 as ε)
+    eps, k = 1e-6, np.pi / 0.4
+    assert pulse(0.5 + eps) == pytest.approx(2.0 * (k * eps) ** 2, rel=1e-6)
+    assert pulse.rate(0.9 - eps) == pytest.approx(-2.0 * k * 2 * k * eps, rel=1e-6)
+    for kwargs, match in (({"duration": 0.0}, "duration must be a finite number > 0"),
+                          ({"start": -1.0}, "start must be a finite number >= 0"),
+                          ({"peak": float("nan")}, "peak must be a finite number")):
+        with pytest.raises(ConfigurationError, match=match):
+            AngularPulse(**{"peak": 1.0, "start": 0.0, "duration": 1.0, **kwargs})
+
+
+def test_a_wall_spun_by_a_function_of_time():
+    p = _ring()
+    pulse = AngularPulse(peak=2.0, start=0.5, duration=0.4)
+    wall = FixedWall(indices=np.arange(1, p.n), angular_velocity=pulse, centre=[0.5, 0.5],
+                     moves=False)
+    wall.prepare(p)
+    x = p.x[1:]
+    r = x - 0.5
+    perp = np.column_stack([-r[:, 1], r[:, 0]])
+    assert wall.rotating and np.all(wall.velocity_at(x) == 0.0)  # ω(0) = 0
+    for t in (0.6, 0.7, 0.8):
+        wall.at_time(t)
+        w, dw = pulse(t), pulse.rate(t)
+        assert np.allclose(wall.velocity_at(x), w * perp, rtol=0, atol=1e-15)
+        # centripetal -ω² r plus the angular acceleration's dω/dt × r
+        assert np.allclose(wall.acceleration_at(x), -w**2 * r + dw * perp, rtol=0,
+                           atol=1e-14)
+    wall.at_time(1.0)
+    assert np.all(wall.velocity_at(x) == 0.0) and np.all(wall.acceleration_at(x) == 0.0)
+    with pytest.raises(ConfigurationError, match="needs centre"):
+        FixedWall(indices=np.arange(1, p.n), angular_velocity=pulse).prepare(p)
+    bad = FixedWall(indices=np.arange(1, p.n), angular_velocity=lambda t: float("nan") * t,
+                    centre=[0.5, 0.5])
+    with pytest.raises(ConfigurationError, match=r"angular_velocity\(0\) must be one number"):
+        bad.prepare(p)
+
+
+def _spinning_cylinder() -> tuple[Simulation, ExtrapolatedWall]:
+    """A cylinder at rest in fluid at rest, spun once from t = 0.1 s for 0.4 s (peak ω 0.5
+    rad/s, ω R = 0.1 m/s), ``mls``-type wall, periodic box."""
+    dx = 0.05
+    disc = pack(CYLINDER, dx, 3 * dx).discretisation
+    p = disc.to_particles(1.0)
+    w = disc.wall_indices("cyl")
+    wall = ExtrapolatedWall(indices=w, surface_points=disc.surface[w], body="cyl",
+                            angular_velocity=AngularPulse(peak=0.5, start=0.1, duration=0.4),
+                            centre=[0.5, 0.5], moves=False)
+    sim = Simulation(
+        particles=p, kernel=registry.create("kernels", "cubic_spline", dim=2), h=1.5 * dx,
+        eos=registry.create("eos", "linear", c=2.0, rho0=1.0),
+        density=registry.create("density", "summation"),
+        viscosity=registry.create("viscosity", "consistent_laplacian", mu=0.1),
+        integrator=registry.create("integrators", "leapfrog"),
+        boundaries=[PeriodicBoundary(axis=0, lo=0.0, hi=1.0),
+                    PeriodicBoundary(axis=1, lo=0.0, hi=1.0), wall])
+    return sim, wall
+
+
+def test_a_spinning_cylinder_drags_the_fluid_round(tmp_path, monkeypatch):
+    """The spin of :func:`_spinning_cylinder`: the fluid next to the cylinder follows the
+    wall's no-slip velocity, and keeps the sense of the rotation the spin gave it while
+    the wall is at rest again."""
+    monkeypatch.setattr(packing_mod, "_cache_path", lambda key: tmp_path / f"{key}.npz")
+    sim, wall = _spinning_cylinder()
+    dx = 0.05
+    fl = sim.particles.fluid
+
+    def ring_speed() -> tuple[float, float]:
+        """Mean azimuthal velocity of the first fluid ring, and the fluid's angular momentum
+        about the axis per unit mass (m²/s)."""
+        q = sim.particles
+        r = q.x[fl] - 0.5
+        ut = (r[:, 0] * q.v[fl, 1] - r[:, 1] * q.v[fl, 0])
+        dist = np.linalg.norm(r, axis=1)
+        first = dist < 0.2 + 1.0 * dx
+        return float(np.mean(ut[first] / dist[first])), float(np.sum(q.m[fl] * ut)
+                                                              / np.sum(q.m[fl]))
+
+    sim.run(0.1)
+    rest = ring_speed()
+    sim.run(0.3)  # the pulse's peak
+    peak = ring_speed()
+    # the no-slip velocity the wall imposes on its surface is ω × r of the latest
+    # evaluation, which lies within a step (about 9 ms) of the peak, where ω is within
+    # (π 9 ms/0.4 s)² = 0.5 % of it
+    s, _, vs = wall._surface
+    r = s - 0.5
+    assert np.array_equal(vs, wall.omega[0] * np.column_stack([-r[:, 1], r[:, 0]]))
+    assert 0.99 * 0.5 < wall.omega[0] <= 0.5
+    sim.run(0.8)
+    after = ring_speed()
+    assert np.all(wall._surface[2] == 0.0)
+    # before the spin nothing moves (ω = 0 exactly)
+    assert abs(rest[0]) < 1e-12 and abs(rest[1]) < 1e-12
+    # At the peak the first ring turns with the wall: slower than its ω R = 0.1 m/s (the
+    # azimuthal velocity diffuses from the wall, and under a rising wall speed the fluid
+    # stays below it), but not much, the viscous length √(ν t) = 0.14 m over the rise
+    # being three spacings.
+    assert 0.5 * 0.1 < peak[0] < 0.1
+    # After the spin the wall at rest brakes the fluid, which keeps the sense of rotation.
+    assert 0.0 < after[1] < peak[1] and peak[1] > 0.0
+
+
+def test_restart_of_a_spinning_wall_is_bit_identical(tmp_path, monkeypatch):
+    # ω is a function of the time, which the state holds: a run restarted in the middle of
+    # the spin ends bit for bit where the uninterrupted one does.
+    monkeypatch.setattr(packing_mod, "_cache_path", lambda key: tmp_path / f"{key}.npz")
+    ref, _ = _spinning_cylinder()
+    saved: dict[int, dict] = {}
+    ref.run(0.35, step_observers=[lambda s: saved.__setitem__(s.step_count, s.state_dict())])
+    final = ref.state_dict()
+    k = min(k for k, st in saved.items() if st["t"] > 0.2)
+    sim, _ = _spinning_cylinder()
+    sim.load_state_dict(saved[k])
+    sim.run(0.35)
+    out = sim.state_dict()
+    assert out.keys() == final.keys()
+    for key in final:
+        assert np.array_equal(out[key], final[key], equal_nan=True), key
+    assert np.abs(final["particles/v"]).max() > 0.01  # the spin did move the fluid
 
 
 def test_surface_quadrature_of_a_circle():

@@ -529,6 +529,39 @@ def test_dfg_gives_its_preset_values_only_to_components_that_take_them():
     assert DFGCylinderCase(benchmark="2D-2", n=10, density="summation", diffusion=0.0)
 
 
+def test_dfg_kick_spins_the_cylinder_once():
+    # kick: the cylinder's surface speed at the spin's peak over U (0.5 for 2D-2 unless
+    # set, none for the steady 2D-1); by default from the ramp's end for one shedding
+    # period of St = 0.3, the cylinder spinning in place. 2D-2 runs to 5 s by default.
+    from pysph_lite.boundaries.walls import AngularPulse, WallBoundary
+    from pysph_lite.cases.dfg import DFGCylinderCase
+
+    def cylinder(sim):
+        return next(b for b in sim.boundaries if isinstance(b, WallBoundary)
+                    and b.body == "cylinder")
+
+    assert cylinder(DFGCylinderCase(benchmark="2D-1", n=10).build()).angular_velocity is None
+    assert DFGCylinderCase(benchmark="2D-2", n=10, kick=0.0).kick_pulse is None
+    assert DFGCylinderCase(benchmark="2D-1").default_t_end == 8.0
+    assert DFGCylinderCase(benchmark="2D-2").default_t_end == 5.0
+    wall = cylinder(DFGCylinderCase(benchmark="2D-2", n=10).build())
+    # ω R = 0.5 U = 0.5 m/s with R = 0.05 m; one period D/(St U) = 1/3 s from t = 1 s
+    pulse = wall.angular_velocity
+    assert isinstance(pulse, AngularPulse)
+    assert (pulse.peak, pulse.start) == (pytest.approx(10.0, rel=1e-14), 1.0)
+    assert pulse.duration == pytest.approx(1.0 / 3.0, rel=1e-14)
+    assert wall.moves is False and np.array_equal(wall.centre, [0.2, 0.2])
+    later = DFGCylinderCase(benchmark="2D-2", n=10, kick=-1.0, kick_start=2.0,
+                            kick_duration=0.5).kick_pulse
+    assert later == AngularPulse(peak=-20.0, start=2.0, duration=0.5)
+    for key, value, match in (("kick", float("nan"), "kick must be a finite number"),
+                              ("kick_start", -1.0, "kick_start must be a finite number >= 0"),
+                              ("kick_duration", 0.0,
+                               "kick_duration must be a finite number > 0")):
+        with pytest.raises(ConfigurationError, match=match):
+            DFGCylinderCase(benchmark="2D-2", n=10, **{"kick": 0.5, key: value})
+
+
 def test_an_inlet_deletes_fluid_pushed_back_into_its_lattice():
     # Buffer particles at x = -0.5, -1.5 (face x = 0, depth 2); fluid at 0.5, 1.5, and one
     # fluid particle pushed back to x = -0.2: it leaves the run (booked as outflow), while a

@@ -9,8 +9,8 @@ from .open import (
     VelocityInlet,
 )
 from .periodic import PeriodicBoundary
-from .walls import AdamiWall, ExtrapolatedWall, FixedWall, WallBoundary
+from .walls import AdamiWall, AngularPulse, ExtrapolatedWall, FixedWall, WallBoundary
 
-__all__ = ["AdamiWall", "BoundaryCondition", "ExtrapolatedWall", "FixedWall",
+__all__ = ["AdamiWall", "AngularPulse", "BoundaryCondition", "ExtrapolatedWall", "FixedWall",
            "NonReflectingOutlet", "OpenBoundary", "ParabolicProfile", "PeriodicBoundary",
            "PressureBoundary", "VelocityInlet", "WallBoundary", "is_wall_class", "make_wall"]

@@ -20,6 +20,8 @@ Every treatment takes the same rigid-body motion (:class:`WallBoundary`): a
 translation ``velocity`` V and an ``angular_velocity`` ω about the axis
 through ``centre``, so the wall velocity at a point x is
 ``v_w(x) = V + ω × (x - c)`` (in 2-D ω is a number, the rotation about z).
+ω may be a function of time, ``omega(t)`` (:class:`AngularPulse`: one short spin),
+evaluated at every evaluation of the run.
 This local velocity is what each treatment uses: :class:`FixedWall` gives it
 to each virtual particle, :class:`AdamiWall` mirrors the fluid about it, and
 :class:`ExtrapolatedWall` imposes it at each virtual particle's surface
@@ -35,12 +37,13 @@ point. ``moves`` says whether the wall's particles are displaced by it:
   spinning about its own axis. The particles keep their positions.
 
 With a rotating wall, Adami et al.'s hydrostatic term uses the wall's
-acceleration too, ``(g - a_w)·(x_w - x_f)`` with the centripetal
-``a_w = ω × (ω × (x_w - c))`` (their eq. 27 with a moving wall).
+acceleration too, ``(g - a_w)·(x_w - x_f)`` with
+``a_w = ω × (ω × (x_w - c)) + dω/dt × (x_w - c)`` (their eq. 27 with a moving wall).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any, ClassVar
 
@@ -53,7 +56,7 @@ from ..errors import ConfigurationError
 from ..forces import SurfaceQuadrature
 from ..neighbours import CrossSearch
 from ..particles import Particles, Renumbering
-from ..validators import boolean, one_of, positive
+from ..validators import boolean, finite, non_negative, one_of, positive
 from . import fitting
 from .base import BoundaryCondition
 
@@ -87,9 +90,9 @@ def _vector(what: str) -> Callable[[object], np.ndarray | None]:
     return convert
 
 
-def _angular(value: object) -> np.ndarray | None:
-    if value is None:
-        return None
+def _angular(value: object) -> Any:
+    if value is None or callable(value):
+        return value
     try:
         arr = np.atleast_1d(np.asarray(value, dtype=float))
     except (TypeError, ValueError):
@@ -97,6 +100,36 @@ def _angular(value: object) -> np.ndarray | None:
             f"a wall's angular_velocity must be a number (2-D, rad/s about z) or 3 numbers "
             f"(3-D, rad/s), got {value!r:.80}") from None
     return arr
+
+
+@attrs.frozen
+class AngularPulse:
+    """A wall's angular velocity that rises and falls once: ``ω(t) = peak sin²(π (t -
+    start)/duration)`` for ``start <= t <= start + duration``, zero otherwise.
+
+    ``peak`` in rad/s (2-D, counter-clockwise positive), ``start`` and ``duration`` in s.
+    The sin² makes ω and its rate continuous at both ends, so the fluid gets no impulse.
+    A short spin of a bluff body breaks the symmetry of its wake at once, where the
+    round-off and the particles' disorder take seconds to (docs/open_boundaries.md).
+    Called as ``pulse(t) -> ω`` (rad/s); :meth:`rate` is ``dω/dt`` (rad/s²).
+    """
+
+    peak: float = attrs.field(validator=finite)
+    start: float = attrs.field(validator=non_negative)
+    duration: float = attrs.field(validator=positive)
+
+    def _phase(self, t: float) -> float | None:
+        s = (t - self.start) / self.duration
+        return None if s <= 0.0 or s >= 1.0 else math.pi * s
+
+    def __call__(self, t: float) -> float:
+        ph = self._phase(t)
+        return 0.0 if ph is None else self.peak * math.sin(ph) ** 2
+
+    def rate(self, t: float) -> float:
+        """``dω/dt`` at ``t`` (s), rad/s²."""
+        ph = self._phase(t)
+        return 0.0 if ph is None else self.peak * math.pi / self.duration * math.sin(2 * ph)
 
 
 def _cross(w: np.ndarray, r: np.ndarray) -> np.ndarray:
@@ -148,7 +181,10 @@ class WallBoundary(BoundaryCondition):
         Translation velocity V of the wall, shape (d,), m/s (default: at rest).
     angular_velocity:
         ω, rad/s: one number in 2-D (rotation about z, counter-clockwise
-        positive), three in 3-D (the axis direction times the rate). Default: none.
+        positive), three in 3-D (the axis direction times the rate); or a callable
+        ``omega(t) -> ω`` of the time t (s), evaluated at every evaluation (e.g.
+        :class:`AngularPulse`), whose ``rate(t)`` method, if it has one, gives ``dω/dt``
+        for the wall's acceleration. Default: none.
     centre:
         A point on the rotation axis, (d,), m (required with a non-zero ω).
     moves:
@@ -168,8 +204,7 @@ class WallBoundary(BoundaryCondition):
     indices: np.ndarray = attrs.field(converter=_index_array)
     velocity: np.ndarray | None = attrs.field(default=None,
                                                converter=_vector("velocity (m/s)"))
-    angular_velocity: np.ndarray | None = attrs.field(default=None, kw_only=True,
-                                                      converter=_angular)
+    angular_velocity: Any = attrs.field(default=None, kw_only=True, converter=_angular)
     centre: np.ndarray | None = attrs.field(default=None, kw_only=True,
                                              converter=_vector("centre (m)"))
     moves: bool = attrs.field(default=True, kw_only=True, validator=boolean)
@@ -191,6 +226,12 @@ class WallBoundary(BoundaryCondition):
         on_setattr=attrs.setters.NO_OP)
     _R: np.ndarray | None = attrs.field(default=None, init=False, repr=False,
         on_setattr=attrs.setters.NO_OP)
+    #: ω and dω/dt at the latest evaluation's time (rad/s, rad/s²); None without rotation.
+    _omega: np.ndarray | None = attrs.field(default=None, init=False, repr=False,
+        on_setattr=attrs.setters.NO_OP)
+    _omega_rate: np.ndarray | None = attrs.field(default=None, init=False, repr=False,
+        on_setattr=attrs.setters.NO_OP)
+    _dim: int = attrs.field(default=2, init=False, repr=False, on_setattr=attrs.setters.NO_OP)
 
     def prepare(self, particles: Particles) -> None:
         n, d = particles.n, particles.dim
@@ -214,16 +255,16 @@ class WallBoundary(BoundaryCondition):
                 f"{type(self).__name__}.velocity must be {d} finite numbers, got "
                 f"{self.velocity.tolist()}"
             )
+        self._dim = d
         w = self.angular_velocity
-        if w is not None:
-            want = 1 if d == 2 else 3
-            if w.shape != (want,) or not np.all(np.isfinite(w)):
-                raise ConfigurationError(
-                    f"{type(self).__name__}.angular_velocity must be "
-                    f"{'one number (rad/s about z)' if d == 2 else '3 numbers (rad/s)'} in "
-                    f"{d}-D, got {w.tolist()}")
+        self._omega = self._omega_rate = None
+        if callable(w):
+            self.at_time(0.0)
+        elif w is not None:
+            self._omega = self._checked_omega(w, "")
+            self._omega_rate = np.zeros_like(self._omega)
             if not np.any(w):
-                self.angular_velocity = w = None
+                self.angular_velocity = w = self._omega = self._omega_rate = None
         if w is not None:
             if self.centre is None or self.centre.shape != (d,) \
                     or not np.all(np.isfinite(self.centre)):
@@ -249,10 +290,40 @@ class WallBoundary(BoundaryCondition):
         self._axis = None if self.centre is None else self.centre.copy()
         self._R = None
 
+    def _checked_omega(self, w: object, when: str) -> np.ndarray:
+        d = self._dim
+        want = 1 if d == 2 else 3
+        try:
+            arr = np.atleast_1d(np.asarray(w, dtype=float))
+        except (TypeError, ValueError):
+            arr = np.full(0, np.nan)
+        if arr.shape != (want,) or not np.all(np.isfinite(arr)):
+            raise ConfigurationError(
+                f"{type(self).__name__}.angular_velocity{when} must be "
+                f"{'one number (rad/s about z)' if d == 2 else '3 numbers (rad/s)'} in "
+                f"{d}-D, got {w!r:.80}")
+        return arr
+
+    def at_time(self, t: float) -> None:
+        """Set ω (and dω/dt) to their values at time ``t`` (s) when ω is a function of time;
+        called at every evaluation, before the wall's velocity is used."""
+        w = self.angular_velocity
+        if not callable(w):
+            return
+        self._omega = self._checked_omega(w(t), f"({t:g})")
+        rate = getattr(w, "rate", None)
+        self._omega_rate = (np.zeros_like(self._omega) if rate is None
+                            else self._checked_omega(rate(t), f".rate({t:g})"))
+
     @property
     def rotating(self) -> bool:
-        """Whether the wall has a non-zero angular velocity."""
+        """Whether the wall has an angular velocity (non-zero, or a function of time)."""
         return self.angular_velocity is not None
+
+    @property
+    def omega(self) -> np.ndarray | None:
+        """ω at the latest evaluation, rad/s (None: no rotation)."""
+        return self._omega
 
     @property
     def uniform(self) -> bool:
@@ -300,19 +371,22 @@ class WallBoundary(BoundaryCondition):
         out = np.empty_like(x)
         out[:] = self.velocity
         if self.rotating:
-            assert self._axis is not None and self.angular_velocity is not None
-            out += _cross(self.angular_velocity, x - self._axis)
+            assert self._axis is not None and self._omega is not None
+            out += _cross(self._omega, x - self._axis)
         return out
 
     def acceleration_at(self, x: np.ndarray) -> np.ndarray:
-        """Acceleration of the wall material at ``x`` (M, d): the centripetal
-        ``ω × (ω × (x - c))`` of a steady rotation (zero without one), m/s²."""
+        """Acceleration of the wall material at ``x`` (M, d), m/s²: the centripetal
+        ``ω × (ω × (x - c))`` plus ``dω/dt × (x - c)`` (zero without rotation)."""
         x = np.asarray(x, dtype=float)
         if not self.rotating:
             return np.zeros_like(x)
-        assert self._axis is not None and self.angular_velocity is not None
-        w = self.angular_velocity
-        return _cross(w, _cross(w, x - self._axis))
+        assert self._axis is not None and self._omega is not None
+        w, r = self._omega, x - self._axis
+        out = _cross(w, _cross(w, r))
+        if self._omega_rate is not None and np.any(self._omega_rate):
+            out += _cross(self._omega_rate, r)
+        return out
 
     def _gravity(self, ctx: Evaluation) -> np.ndarray:
         """Body force less the wall's acceleration at its virtual particles (M, d), m/s²:
@@ -331,6 +405,7 @@ class WallBoundary(BoundaryCondition):
         return g
 
     def update(self, ctx: Evaluation) -> None:
+        self.at_time(ctx.t)
         self.follow(ctx.particles)
 
     def renumber(self, r: Renumbering, particles: Particles, added: np.ndarray) -> None:
@@ -594,6 +669,7 @@ class AdamiWall(WallBoundary):
         on_setattr=attrs.setters.NO_OP)
 
     def update(self, ctx: Evaluation) -> None:
+        self.at_time(ctx.t)
         self.follow(ctx.particles)
         p = ctx.particles
         rc = ctx.kernel.radius(ctx.h)
@@ -951,6 +1027,7 @@ class ExtrapolatedWall(WallBoundary):
     def update(self, ctx: Evaluation) -> None:
         assert self._offset is not None
         assert self._feet is not None and self._foot_of is not None
+        self.at_time(ctx.t)
         p, kernel, h = ctx.particles, ctx.kernel, ctx.h
         if self._search is None:
             r_fit = self.radius * kernel.radius(h)
@@ -962,15 +1039,16 @@ class ExtrapolatedWall(WallBoundary):
         # The fluid and the buffers of open boundaries, which carry the flow's values too.
         fluid_idx = ctx.flow_index
         # A wall at rest (no displacement, or none to make): its surface, velocity and
-        # evaluation points stay as they were while h and its velocity do.
-        key = (h, np.asarray(self.velocity).tobytes(), self.moves, self.rotating)
+        # evaluation points stay as they were while h and its velocity (ω included) do.
+        key = (h, np.asarray(self.velocity).tobytes(), self.moves,
+               None if self._omega is None else self._omega.tobytes())
         static = self._static
         at_rest_as_before = static is not None and static[0] == key
         if at_rest_as_before:
             _, feet, qw, consts = static
         else:
-            at_rest = not self.rotating and (not self.moves or self.velocity is None
-                                             or np.count_nonzero(self.velocity) == 0)
+            at_rest = not self.moves or (not self.rotating and (
+                self.velocity is None or np.count_nonzero(self.velocity) == 0))
             R = self.follow(p)
             xw = p.x[self.indices]
             if R is None:

@@ -46,6 +46,9 @@ high-accuracy values of later finite-element computations, are shipped in
   pressure term's tensile-instability control (the Simulation setting
   ``pressure_form``), with no background pressure; for 2D-2 density diffusion
   (``diffusion``).
+* 2D-2's wake is started by one short spin of the cylinder about its axis at the
+  end of the inflow's ramp (``kick``), after which a run of 5 s reaches the periodic
+  state the benchmark's values are of.
 * Preset ``eulerian``, for 2D-1 only: the same on fixed points
   (:class:`~pysph_lite.shifting.eulerian.EulerianFrame`). No particle disorder
   next to the walls and nothing created or deleted at the open ends (their
@@ -115,12 +118,20 @@ import numpy as np
 from .. import registry
 from ..boundaries.base import make_wall
 from ..boundaries.open import NonReflectingOutlet, ParabolicProfile, VelocityInlet
+from ..boundaries.walls import AngularPulse
 from ..errors import ConfigurationError
 from ..forces import SurfaceQuadrature
 from ..geometry import Circle, Domain, Rectangle
 from ..shifting.base import DENSITY_RATES
 from ..simulation import Simulation
-from ..validators import int_at_least, non_negative, one_of, optional_positive, registered_wall
+from ..validators import (
+    finite,
+    int_at_least,
+    non_negative,
+    one_of,
+    optional_positive,
+    registered_wall,
+)
 from .base import CaseSize, LatticeCase, ValidationRun
 
 #: Channel length and height, cylinder centre and diameter (m), density and viscosity.
@@ -301,6 +312,20 @@ class DFGCylinderCase(LatticeCase):
         particles, whose noise a narrower fit amplifies; 1 on fixed points, which carry no
         such noise: the wider fit resolves the curved wall less well, and gave c_D 2.2 %
         low at D/Δ = 10 against 0.6 % with one support).
+    kick:
+        Peak speed of the cylinder's surface in a short spin about its axis, over the mean
+        inflow velocity U (None: 0.5 for 2D-2, none for 2D-1; 0: none; positive
+        counter-clockwise). The spin's angular velocity rises and falls as sin²
+        (:class:`~pysph_lite.boundaries.walls.AngularPulse`) over ``kick_duration`` from
+        ``kick_start``; after it the wall is at rest again. The benchmark's 2D-2 values
+        are those of the periodic state, whatever its start: the spin breaks the wake's
+        symmetry at once, and at D/Δ = 20 the run is periodic by t = 3.5 s, where without
+        it the wake took until t = 4.5 s to start shedding fully and was still settling
+        at 8 s; at D/Δ = 10 the periodic state is the same with and without it
+        (docs/open_boundaries.md).
+    kick_start, kick_duration:
+        When the spin starts and how long it lasts, s (None: at the end of the inflow's
+        ramp; one shedding period of the benchmark's St, ``D/(0.3 U)``).
     wall_pressure:
         The ``pressure`` option of a wall that takes one (``mls_wall``): ``"hydrostatic"``
         (preset ``default``) or ``"momentum"`` (preset ``eulerian``: the wall-normal
@@ -347,6 +372,10 @@ class DFGCylinderCase(LatticeCase):
                                                    validator=_optional_non_negative)
     p_background: float | None = attrs.field(default=None, validator=_optional_non_negative)
     cylinder_fit: float | None = attrs.field(default=None, validator=optional_positive)
+    kick: float | None = attrs.field(default=None,
+                                     validator=attrs.validators.optional(finite))
+    kick_start: float | None = attrs.field(default=None, validator=_optional_non_negative)
+    kick_duration: float | None = attrs.field(default=None, validator=optional_positive)
     kernel: str | None = None
     h_factor: float | None = attrs.field(default=None, validator=optional_positive)
     density: str | None = None
@@ -518,9 +547,25 @@ class DFGCylinderCase(LatticeCase):
         return 1.0 if self.fixed_points else 1.5
 
     @property
+    def kick_pulse(self) -> AngularPulse | None:
+        """The cylinder's angular velocity ω(t), rad/s (``kick``; None without a spin)."""
+        kick = self.kick if self.kick is not None else (0.5 if self.benchmark == "2D-2"
+                                                         else 0.0)
+        if not kick:
+            return None
+        start = self.ramp_time if self.kick_start is None else float(self.kick_start)
+        duration = (DIAMETER / (0.3 * self.U) if self.kick_duration is None
+                    else float(self.kick_duration))
+        return AngularPulse(peak=kick * self.U / (0.5 * DIAMETER), start=start,
+                            duration=duration)
+
+    @property
     def default_t_end(self) -> float:  # type: ignore[override]
-        """8 s: 2D-1 steady (the 3 s ramp and five more seconds), 2D-2 shedding."""
-        return 8.0
+        """8 s for 2D-1, steady (the 3 s ramp and five more seconds); 5 s for 2D-2, periodic
+        from about 2 s after the spin (``kick``) that ends at 1.33 s, and a window of 1.5 s
+        (with ``kick=0``, give a later ``--t-end``: the wake then starts by itself, 3–4 s
+        later at D/Δ = 20)."""
+        return 8.0 if self.benchmark == "2D-1" else 5.0
 
     def velocity_scale(self) -> float:
         return self.U
@@ -597,8 +642,12 @@ class DFGCylinderCase(LatticeCase):
                            body="plates", radius=1.5, pressure=self.choice("wall_pressure"))]
         if cylinder:
             cyl = disc.wall_indices("cylinder")
+            spin = self.kick_pulse
             walls.append(make_wall(cls, cyl, zero, surface_points=disc.surface[cyl],
                                    quadrature=self.quadrature(), body="cylinder",
+                                   angular_velocity=spin,
+                                   centre=None if spin is None else np.asarray(CENTRE),
+                                   moves=None if spin is None else False,
                                    radius=self.cylinder_fit_radius,
                                    pressure=self.choice("wall_pressure")))
         eos_options: dict[str, float] = {"c": self.sound_speed, "rho0": RHO}
