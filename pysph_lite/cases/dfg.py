@@ -533,8 +533,9 @@ class DFGCylinderCase(LatticeCase):
         ``pressure_form`` of ``[simulation]`` or ``--set`` replaces it): with moving
         particles the tensile-instability control, which lets 2D-2 run without a
         background pressure and leaves its drag hardly moving with
-        ``density_relaxation``'s τ (St and the periodic part of c_D max −0.2 and −1.3 %
-        at D/Δ = 10, +2.9 and −5.2 % at 20; 2D-1's c_D −3.0 and −0.1 %,
+        ``density_relaxation``'s τ (2D-2's St and the periodic part of c_D max −2.0 and
+        +1.1 % at D/Δ = 10, +2.8 and −6.1 % at 20 with the spin, ``kick``; 2D-1's c_D
+        −3.0 and −0.1 %,
         docs/open_boundaries.md); eq. (12) on fixed points (preset ``eulerian``), whose
         results were measured with it."""
         return "symmetric" if self.fixed_points else "tensile_control"
