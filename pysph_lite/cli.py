@@ -203,6 +203,13 @@ def _guarded(run: Any, out: str, plot: bool = True) -> int:
     return 0
 
 
+def _progress_style(quiet: bool) -> bool | str:
+    """A bar on a terminal, a line a minute when standard error goes to a file."""
+    if quiet:
+        return False
+    return "bar" if sys.stderr.isatty() else "lines"
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from .driver import prepare
 
@@ -216,7 +223,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         out, option = f"{cfg.case}-{case.preset}", "the output directory"
     rundir.check_target(out, option)
     run = prepare(cfg, out, overwrite=args.overwrite, option=option, case=case)
-    progress = not args.quiet and sys.stderr.isatty()
+    progress = _progress_style(args.quiet)
     if not args.quiet:
         print(f"pysph-lite: running {cfg.case} (preset {case.preset!r}) -> {out}/", flush=True)
     return _guarded(lambda: run.execute(progress=progress), out, cfg.plot)
@@ -226,7 +233,7 @@ def cmd_resume(args: argparse.Namespace) -> int:
     from .driver import prepare_resume
 
     run = prepare_resume(args.directory, args.t_end)
-    progress = not args.quiet and sys.stderr.isatty()
+    progress = _progress_style(args.quiet)
     if not args.quiet:
         what = "already complete" if run.already_complete else "resuming"
         print(f"pysph-lite: {what} {args.directory}/", flush=True)

@@ -295,7 +295,7 @@ class PreparedRun:
         return (self.state is not None and self.state.meta.get("status") == "completed"
                 and self.sim.t >= self.t_end)
 
-    def execute(self, *, progress: bool = False,
+    def execute(self, *, progress: bool | str = False,
                 step_observers: Sequence[Callable[[Simulation], Any]] = ()) -> dict[str, Any]:
         """Run to ``t_end`` writing the results; returns the summary (also ``summary.json``).
 
@@ -638,7 +638,7 @@ def _restore(state: ckpt.Checkpoint, sim: Simulation, recorder: CaseRecorder,
                                  f"continue ({type(exc).__name__}: {exc})") from None
 
 
-def execute(cfg: RunConfig, out: str | os.PathLike[str], *, progress: bool = False,
+def execute(cfg: RunConfig, out: str | os.PathLike[str], *, progress: bool | str = False,
             step_observers: Sequence[Callable[[Simulation], Any]] = (),
             overwrite: bool = False) -> dict[str, Any]:
     """Run ``cfg`` with its results in ``out``; returns the summary (also ``summary.json``).
@@ -692,7 +692,7 @@ def prepare_resume(out: str | os.PathLike[str], t_end: float | None = None) -> P
     return run
 
 
-def resume(out: str | os.PathLike[str], *, t_end: float | None = None, progress: bool = False,
+def resume(out: str | os.PathLike[str], *, t_end: float | None = None, progress: bool | str = False,
            step_observers: Sequence[Callable[[Simulation], Any]] = ()) -> dict[str, Any]:
     """Continue the run in ``out`` from its checkpoint, with the configuration stored there.
 

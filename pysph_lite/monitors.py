@@ -8,6 +8,7 @@ for a step that ends on an output time or the end time.
 from __future__ import annotations
 
 import math
+import sys
 import time
 import warnings
 from typing import TYPE_CHECKING, Any
@@ -99,17 +100,42 @@ class StateCheck:
                         reason=f"left the domain {lo:.6g} <= x[{a}] <= {hi:.6g} m")
 
 
+def _duration(seconds: float) -> str:
+    """``3 h 05 min``, ``12 min 30 s`` or ``45 s``."""
+    s = round(seconds)
+    if s >= 3600:
+        return f"{s // 3600} h {s % 3600 // 60:02d} min"
+    if s >= 60:
+        return f"{s // 60} min {s % 60:02d} s"
+    return f"{s} s"
+
+
 @attrs.define(eq=False)
 class Progress:
-    """A tqdm progress bar over simulated time with the step rate."""
+    """Progress over simulated time, with the step rate and the time left.
+
+    ``style = "bar"`` draws a tqdm bar (a terminal, a notebook); ``"lines"`` writes a
+    line to ``stream`` (default standard error) every ``interval`` seconds of wall time,
+    for a run whose output goes to a file (``nohup``, a batch queue), where a bar's
+    carriage returns would pile up. A run shorter than ``interval`` writes none.
+    """
 
     t0: float
     t_end: float
+    style: str = attrs.field(default="bar", validator=attrs.validators.in_(("bar", "lines")))
+    interval: float = 60.0
+    stream: Any = None
     _bar: Any = attrs.field(default=None, init=False)
     _start: tuple[float, int] = attrs.field(default=(0.0, 0), init=False)
     _t_seen: float = attrs.field(default=math.nan, init=False)
+    _next: float = attrs.field(default=math.inf, init=False)
 
     def open(self, sim: Simulation) -> None:
+        self._start = (time.perf_counter(), sim.step_count)
+        self._t_seen = sim.t
+        if self.style == "lines":
+            self._next = self._start[0] + self.interval
+            return
         try:
             from tqdm import tqdm
         except ImportError:  # pragma: no cover - tqdm is a dependency
@@ -119,10 +145,14 @@ class Progress:
                          dynamic_ncols=True, leave=False,
                          bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s "
                                     "[{elapsed}<{remaining}{postfix}]")
-        self._start = (time.perf_counter(), sim.step_count)
-        self._t_seen = sim.t
 
     def after_step(self, sim: Simulation, at_target: bool) -> None:
+        if self.style == "lines":
+            now = time.perf_counter()
+            if now >= self._next:
+                self._next = now + self.interval
+                self._line(sim, now)
+            return
         if self._bar is None:
             return
         elapsed = time.perf_counter() - self._start[0]
@@ -131,6 +161,18 @@ class Progress:
                                       refresh=False)
         self._bar.update(sim.t - self._t_seen)
         self._t_seen = sim.t
+
+    def _line(self, sim: Simulation, now: float) -> None:
+        elapsed = now - self._start[0]
+        done = sim.t - self.t0
+        total = self.t_end - self.t0
+        rate = (sim.step_count - self._start[1]) / elapsed
+        # The time left at the mean pace of simulated time since the start.
+        left = _duration(elapsed * (total - done) / done) if done > 0 else "?"
+        stream = self.stream if self.stream is not None else sys.stderr
+        print(f"pysph-lite: t = {sim.t:.6g} of {self.t_end:.6g} s ({100.0 * done / total:.1f} %), "
+              f"step {sim.step_count}, {rate:.3g} steps/s, {_duration(elapsed)} so far, "
+              f"{left} left", file=stream, flush=True)
 
     def close(self) -> None:
         if self._bar is not None:

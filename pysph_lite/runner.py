@@ -49,7 +49,7 @@ def report_times(case: Case, t_end: float) -> list[float]:
 
 
 def run_case(case: Case, *, t_end: float | None = None, out: str | Path | None = None,
-             progress: bool = False, times: Sequence[float] | None = None,
+             progress: bool | str = False, times: Sequence[float] | None = None,
              plot: bool = True, overwrite: bool = True) -> dict[str, Any]:
     """Build, run and measure ``case``; write its files to ``out`` (if given).
 

@@ -436,7 +436,7 @@ class Simulation:
         return self.stepper.limits(self)
 
     def run(self, t_end: float, *, output_times: Sequence[float] = (),
-            observers: Sequence[Observer] = (), progress: bool = False,
+            observers: Sequence[Observer] = (), progress: bool | str = False,
             step_observers: Sequence[Observer] = ()) -> None:
         """Advance to ``t_end`` (s), calling every observer at each of ``output_times``.
 
@@ -452,14 +452,21 @@ class Simulation:
         time they are called after that time's observers (and after the final
         wrap for the last step), so the state they see is always one from which
         the same call continues exactly: what a checkpoint needs.
+
+        ``progress``: False for none, True or ``"bar"`` for a progress bar, ``"lines"``
+        for a line on standard error every minute of wall time (for output to a file).
         """
+        if progress not in (False, True, "bar", "lines"):
+            raise ConfigurationError(
+                f"Simulation.run: progress must be False, True, 'bar' or 'lines', got "
+                f"{progress!r}")
         if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > self.t):
             raise ConfigurationError(
                 f"t_end must be a finite time after the current t = {self.t} s, got {t_end!r}")
         monitors: list[Any] = [self.monitor]
         bar = None
         if progress:
-            bar = Progress(self.t, float(t_end))
+            bar = Progress(self.t, float(t_end), style="lines" if progress == "lines" else "bar")
             bar.open(self)
             monitors.append(bar)
         try:

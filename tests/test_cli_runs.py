@@ -10,6 +10,7 @@ import pytest
 
 from pysph_lite.cases.poiseuille import PoiseuilleCase
 from pysph_lite.cli import main
+from pysph_lite.errors import ConfigurationError
 
 SMALL = ["--ny", "11", "--nx", "11", "--t-end", "0.04", "--no-plot", "-q"]
 
@@ -64,6 +65,57 @@ def test_progress_bar_shows_time_rate_and_eta(capsys):
     err = capsys.readouterr().err
     assert "t=" in err and "/0.05 s" in err and "steps/s" in err
     assert "<" in err  # elapsed<remaining
+
+
+def test_progress_lines_give_time_step_rate_and_time_left():
+    import io
+    import re
+    import time
+
+    from pysph_lite.monitors import Progress
+
+    sim = PoiseuilleCase(ny=11, nx=11).build()
+    out = io.StringIO()
+    bar = Progress(sim.t, 0.05, style="lines", interval=0.05, stream=out)
+    bar.open(sim)
+    while sim.t < 0.05 - 1e-12:
+        sim.step(min(sim.stability_limits()["dt"], 0.05 - sim.t))
+        time.sleep(0.02)
+        bar.after_step(sim, False)
+    bar.close()
+    lines = out.getvalue().splitlines()
+    # one line per interval of wall time, not one per step
+    assert 2 <= len(lines) < sim.step_count, lines
+    pattern = re.compile(r"pysph-lite: t = ([0-9.e-]+) of 0.05 s \(([0-9.]+) %\), step (\d+), "
+                         r"[0-9.e+]+ steps/s, \d+ s so far, \d+ s left$")
+    seen = [pattern.match(line) for line in lines]
+    assert all(seen), lines
+    t = [float(m.group(1)) for m in seen]
+    steps = [int(m.group(3)) for m in seen]
+    assert t == sorted(t) and steps == sorted(steps) and 0 < t[0] < 0.05
+    assert float(seen[0].group(2)) == pytest.approx(100 * t[0] / 0.05, abs=0.06)
+
+
+def test_progress_style_is_checked():
+    sim = PoiseuilleCase(ny=11, nx=11).build()
+    with pytest.raises(ConfigurationError, match="progress must be False, True, 'bar' or 'lines', "
+                                                 "got 'dots'"):
+        sim.run(0.01, progress="dots")
+
+
+def test_run_to_a_file_logs_progress_lines(tmp_path):
+    import subprocess
+    import sys
+
+    # stderr to a file: no bar, and a run shorter than the minute between lines writes none
+    log = tmp_path / "err.log"
+    with log.open("w") as err:
+        code = subprocess.call([sys.executable, "-m", "pysph_lite.cli", "run", "poiseuille",
+                                *SMALL[:-1], "--out", str(tmp_path / "r")], stderr=err,
+                               stdout=subprocess.DEVNULL)
+    assert code == 0
+    text = log.read_text()
+    assert "\r" not in text and "steps/s" not in text, text
 
 
 def test_quiet_run_prints_no_progress(tmp_path, capsys):
