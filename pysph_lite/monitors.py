@@ -110,6 +110,10 @@ def _duration(seconds: float) -> str:
     return f"{s} s"
 
 
+#: Seconds of wall time between two progress lines (``Progress(style="lines")``).
+LINE_INTERVAL = 60.0
+
+
 @attrs.define(eq=False)
 class Progress:
     """Progress over simulated time, with the step rate and the time left.
@@ -123,7 +127,7 @@ class Progress:
     t0: float
     t_end: float
     style: str = attrs.field(default="bar", validator=attrs.validators.in_(("bar", "lines")))
-    interval: float = 60.0
+    interval: float = attrs.field(factory=lambda: LINE_INTERVAL)
     stream: Any = None
     _bar: Any = attrs.field(default=None, init=False)
     _start: tuple[float, int] = attrs.field(default=(0.0, 0), init=False)

@@ -103,7 +103,7 @@ def test_progress_style_is_checked():
         sim.run(0.01, progress="dots")
 
 
-def test_run_to_a_file_logs_progress_lines(tmp_path):
+def test_a_short_run_to_a_file_writes_neither_bar_nor_lines(tmp_path):
     import subprocess
     import sys
 
@@ -116,6 +116,23 @@ def test_run_to_a_file_logs_progress_lines(tmp_path):
     assert code == 0
     text = log.read_text()
     assert "\r" not in text and "steps/s" not in text, text
+
+
+def test_run_and_resume_to_a_file_write_progress_lines(tmp_path, capsys, monkeypatch):
+    from pysph_lite import monitors
+
+    # capsys's stderr is not a terminal: the commands take lines, here one per step
+    monkeypatch.setattr(monitors, "LINE_INTERVAL", 0.0)
+    out = tmp_path / "r"
+    assert main(["run", "poiseuille", *SMALL[:-1], "--checkpoint-every", "2",
+                 "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "pysph-lite: t = " in err and " of 0.04 s (" in err and "\r" not in err
+    assert main(["resume", str(out), "--t-end", "0.06"]) == 0
+    err = capsys.readouterr().err
+    assert " of 0.06 s (" in err and "steps/s" in err
+    assert main(["run", "poiseuille", *SMALL, "--out", str(tmp_path / "q")]) == 0
+    assert "pysph-lite: t = " not in capsys.readouterr().err  # --quiet: none
 
 
 def test_quiet_run_prints_no_progress(tmp_path, capsys):
